@@ -1,0 +1,46 @@
+"""sphkit's built-in methods, installed as the package ``sphkit_plugins`` and registered
+through the ``sphkit`` entry-point group, exactly as a third-party plugin would be."""
+
+from sphkit.hookspecs import hookimpl
+
+
+@hookimpl
+def sphkit_register(registry):
+    from . import (
+        boundary_dummy_adami2012 as bda,
+        boundary_dynamic_crespo2007 as bdc,
+        eos_linear_morris1997 as el,
+        eos_tait_cohesion_nugent2000 as et,
+        filter_shepard_colagrossi2003 as fs,
+        formulation_density_monaghan1992 as fd,
+        formulation_volume_colagrossi2003 as fv,
+        initial_dam_break_greco2001 as idb,
+        initial_hydrostatic as ih,
+        integrator_predictor_corrector_monaghan1989 as ipc,
+        integrator_verlet_kdk_swope1982 as iv,
+        kernel_cubic_spline_monaghan1985 as kc,
+        kernel_renormalized_gaussian_colagrossi2003 as kg,
+        kernel_wendland_c2_wendland1995 as kw,
+        viscosity_artificial_monaghan1992 as va,
+        viscosity_laminar_morris1997 as vl,
+        viscosity_none as vn,
+    )
+
+    registry.add_kernel(kg.RenormalizedGaussian)
+    registry.add_kernel(kw.WendlandC2)
+    registry.add_kernel(kc.CubicSpline)
+    registry.add_eos(et.TaitCohesion)
+    registry.add_eos(el.LinearEOS)
+    registry.add_formulation(fv.VolumeColagrossi)
+    registry.add_formulation(fd.DensityMonaghan)
+    registry.add_viscosity(va.MonaghanArtificial)
+    registry.add_viscosity(vl.LaminarMorris)
+    registry.add_viscosity(vn.NoViscosity)
+    registry.add_boundary(bda.DummyAdami)
+    registry.add_boundary(bdc.DynamicCrespo)
+    registry.add_filter(fs.Shepard)
+    registry.add_filter(fs.NoFilter)
+    registry.add_integrator(ipc.PredictorCorrector)
+    registry.add_integrator(iv.VerletKDK)
+    registry.add_initial_pressure(ih.Hydrostatic)
+    registry.add_initial_pressure(idb.DamBreakGreco)

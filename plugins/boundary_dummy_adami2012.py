@@ -1,0 +1,39 @@
+"""Dummy wall particles with pressure extrapolated from the fluid (Adami, Hu & Adams 2012).
+
+Eq. 14 (corrected, NOTES.md), r_bj = x_j - x_b, summed over fluid particles of every phase:
+    P_b = sum_j V_j W_bj [P_j + rho_j (a_b - g) . r_bj] / sum_j V_j W_bj
+Eq. 17: rho_b from the inverse of the wall phase's EOS (water). A wall particle with no
+fluid neighbour keeps the EOS pressure at rest (P0). The wall velocity seen by the fluid
+is the wall's own rigid velocity (no extrapolated no-slip velocity).
+"""
+
+from sphkit.interfaces import BoundaryModel
+from sphkit.jit import jit
+
+
+class DummyAdami(BoundaryModel):
+    """Adami et al. 2012 dummy particles, with the wall (or body) acceleration a_b."""
+
+    name = "dummy-adami"
+    reference = "Adami, Hu & Adams 2012, J Comput Phys 231; Cao et al. Eqs 14-17"
+
+    def make(self, w, dwdr, wall_eos, gravity, h):
+        gx, gz = float(gravity[0]), float(gravity[1])
+        p_rest = float(wall_eos.pressure_np(wall_eos.rho0))
+        _, density = wall_eos.make()
+
+        @jit
+        def pair(i, j, rx, rz, r, d):
+            vw = d.mass[j] / d.rho[j] * w(r)
+            # (a_b - g) . r_bj with r_bj = x_j - x_b = -(rx, rz)
+            dot = -(d.bacc[i, 0] - gx) * rx - (d.bacc[i, 1] - gz) * rz
+            return vw, vw * (d.p[j] + d.rho[j] * dot), 0.0  # Eq. 14
+
+        @jit
+        def finalize(i, s0, s1, s2, d):
+            p = s1 / s0 if s0 > 0.0 else p_rest
+            d.p[i] = p
+            d.rho[i] = density(p)  # Eq. 17
+            d.drho[i] = 0.0
+
+        return pair, finalize

@@ -1,0 +1,35 @@
+"""Dynamic boundary particles (Crespo, Gomez-Gesteira & Dalrymple 2007; DualSPHysics' DBC).
+
+Wall particles carry a density that evolves with the continuity equation from the fluid
+around them, drho_b/dt = sum_j m_j (v_b - v_j) . grad_b W_bj, and a pressure from the
+wall phase's EOS; they do not move. As in DualSPHysics, rho_b is kept >= rho0.
+"""
+
+from sphkit.interfaces import BoundaryModel
+from sphkit.jit import jit
+
+
+class DynamicCrespo(BoundaryModel):
+    """DBC: walls are fixed particles with an evolving density."""
+
+    name = "dynamic-crespo"
+    reference = "Crespo, Gomez-Gesteira & Dalrymple 2007, CMC 5"
+
+    def make(self, w, dwdr, wall_eos, gravity, h):
+        pressure, _ = wall_eos.make()
+        rho0 = float(wall_eos.rho0)
+
+        @jit
+        def pair(i, j, rx, rz, r, d):
+            f = dwdr(r) / r
+            dv = (d.vel[i, 0] - d.vel[j, 0]) * rx + (d.vel[i, 1] - d.vel[j, 1]) * rz
+            return d.mass[j] * dv * f, 0.0, 0.0
+
+        @jit
+        def finalize(i, s0, s1, s2, d):
+            if d.rho[i] < rho0:
+                d.rho[i] = rho0
+            d.drho[i] = s0
+            d.p[i] = pressure(d.rho[i])
+
+        return pair, finalize

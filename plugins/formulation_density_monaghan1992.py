@@ -1,0 +1,35 @@
+"""Classic density-based WCSPH equations (Monaghan 1992, 1994), for comparison.
+
+drho_i/dt = sum_j m_j (v_i - v_j) . grad_i W_ij
+dv_i/dt  = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2) grad_i W_ij
+Single-phase only in spirit: across a 1000:1 density jump it is known to fail.
+"""
+
+from sphkit.interfaces import Formulation
+from sphkit.jit import jit
+
+
+class DensityMonaghan(Formulation):
+    """Monaghan's symmetric density-based continuity and momentum."""
+
+    name = "density"
+    reference = "Monaghan 1992, Annu Rev Astron Astrophys 30"
+
+    def make(self):
+        @jit
+        def continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
+            return m_j * (dvx * gwx + dvz * gwz)
+
+        @jit
+        def momentum(p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz):
+            s = -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j))
+            return s * gwx, s * gwz
+
+        return continuity, momentum
+
+    def continuity_np(self, rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
+        return m_j * (dvx * gwx + dvz * gwz)
+
+    def momentum_np(self, p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz):
+        s = -m_j * (p_i / rho_i**2 + p_j / rho_j**2)
+        return s * gwx, s * gwz

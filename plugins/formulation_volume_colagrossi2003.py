@@ -1,0 +1,35 @@
+"""Volume-based continuity and momentum across phases (Colagrossi & Landrini 2003; Cao et al. Eqs 8-9).
+
+Eq. 8: drho_i/dt = rho_i sum_j (v_i - v_j) . grad_i W_ij V_j          (difference form)
+Eq. 9: dv_i/dt  = -sum_j (P_i + P_j)/rho_i grad_i W_ij V_j             (sum form)
+A pair from two phases uses the neighbour's volume V_j = m_j / rho_j, never its density.
+"""
+
+from sphkit.interfaces import Formulation
+from sphkit.jit import jit
+
+
+class VolumeColagrossi(Formulation):
+    """Eqs 8-9 of Cao et al.: volume-based, momentum-conserving across phases."""
+
+    name = "volume"
+    reference = "Colagrossi & Landrini 2003; Cao et al. Eqs 8-9"
+
+    def make(self):
+        @jit
+        def continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
+            return rho_i * (dvx * gwx + dvz * gwz) * (m_j / rho_j)  # Eq. 8
+
+        @jit
+        def momentum(p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz):
+            s = -(p_i + p_j) / rho_i * (m_j / rho_j)  # Eq. 9
+            return s * gwx, s * gwz
+
+        return continuity, momentum
+
+    def continuity_np(self, rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
+        return rho_i * (dvx * gwx + dvz * gwz) * (m_j / rho_j)
+
+    def momentum_np(self, p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz):
+        s = -(p_i + p_j) / rho_i * (m_j / rho_j)
+        return s * gwx, s * gwz

@@ -1,0 +1,49 @@
+"""Monaghan artificial viscosity (Monaghan 1992; Cao et al. Eq. 11 with m_j in place of V_j).
+
+a_i += alpha h sum_j m_j (c_i + c_j)/(rho_i + rho_j) (v_ij . r_ij)/(r_ij^2 + (0.01 h)^2) grad_i W_ij
+Cao et al. apply it to approaching and receding pairs alike (``approaching_only = false``);
+the classic switch (only v_ij . r_ij < 0) is kept for comparison.
+Eq. 21: alpha = 8 nu / (h c0) maps alpha to a kinematic viscosity in 2D.
+"""
+
+import numpy as np
+from pydantic import Field
+
+from sphkit.interfaces import Viscosity
+from sphkit.jit import jit
+
+
+class MonaghanArtificial(Viscosity):
+    """Artificial viscosity, always on (the paper) or switched (classic)."""
+
+    name = "monaghan-artificial"
+    reference = "Monaghan 1992; Cao et al. Eq. 11 (corrected, see NOTES.md) and Eq. 21"
+    alpha: float = Field(0.03, ge=0, le=10, description="artificial viscosity coefficient alpha [-]")
+    approaching_only: bool = Field(False, description="apply only to approaching pairs (classic Monaghan switch); "
+                                                      "false reproduces the paper")
+
+    @staticmethod
+    def alpha_from_nu(nu, h, c0):
+        """Eq. 21: alpha = 8 nu / (h c0)."""
+        return 8.0 * nu / (h * c0)
+
+    def make(self, h):
+        ah, eps2 = self.alpha * h, (0.01 * h) ** 2
+        switched = self.approaching_only
+
+        @jit
+        def visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+            vr = dvx * rx + dvz * rz
+            if switched and vr >= 0.0:
+                return 0.0, 0.0
+            s = ah * m_j * (c_i + c_j) / (rho_i + rho_j) * vr / (r2 + eps2)  # Eq. 11
+            return s * gwx, s * gwz
+
+        return visc
+
+    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+        vr = dvx * rx + dvz * rz
+        s = self.alpha * h * m_j * (c_i + c_j) / (rho_i + rho_j) * vr / (r2 + (0.01 * h) ** 2)
+        if self.approaching_only:
+            s = np.where(vr < 0, s, 0.0)
+        return s * gwx, s * gwz

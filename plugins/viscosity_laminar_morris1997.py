@@ -1,0 +1,31 @@
+"""Laminar viscosity of Morris, Fox & Zhu (1997).
+
+a_i += sum_j m_j nu (rho_i + rho_j)/(rho_i rho_j) (r_ij . grad_i W_ij)/(r_ij^2 + (0.01 h)^2) v_ij
+"""
+
+from pydantic import Field
+
+from sphkit.interfaces import Viscosity
+from sphkit.jit import jit
+
+
+class LaminarMorris(Viscosity):
+    """Morris' laminar viscous term with one kinematic viscosity for all phases."""
+
+    name = "laminar-morris"
+    reference = "Morris, Fox & Zhu 1997, J Comput Phys 136, Eq. 8"
+    nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s]")
+
+    def make(self, h):
+        nu, eps2 = self.nu, (0.01 * h) ** 2
+
+        @jit
+        def visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+            s = m_j * nu * (rho_i + rho_j) / (rho_i * rho_j) * (rx * gwx + rz * gwz) / (r2 + eps2)
+            return s * dvx, s * dvz
+
+        return visc
+
+    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+        s = m_j * self.nu * (rho_i + rho_j) / (rho_i * rho_j) * (rx * gwx + rz * gwz) / (r2 + (0.01 * h) ** 2)
+        return s * dvx, s * dvz

@@ -1,0 +1,21 @@
+"""No viscosity: a real choice, registered like any other."""
+
+from sphkit.interfaces import Viscosity
+from sphkit.jit import jit
+
+
+class NoViscosity(Viscosity):
+    """Inviscid."""
+
+    name = "none"
+    reference = "-"
+
+    def make(self, h):
+        @jit
+        def visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+            return 0.0, 0.0
+
+        return visc
+
+    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+        return 0.0 * dvx, 0.0 * dvz

@@ -1,0 +1,260 @@
+"""The small contracts every method implements.
+
+Each method is a pydantic model: its fields are its parameters, validated with
+units, ranges and descriptions (``extra="forbid"`` refuses a misspelled
+parameter). A method never runs inside the hot loop itself: it hands the
+Scheme builder plain scalars and ``@jit`` functions (or a factory returning a
+jitted closure), and the builder fuses them into the pair loops. Each compiled
+function has a numpy reference beside it (``*_np``) that the tests hold it to.
+
+Pair functions handed to the executor (:mod:`sphkit.executor`) all have the
+signature ``pair(i, j, rx, rz, r, d) -> (f0, f1, f2)`` with ``(rx, rz) = x_i - x_j``
+and ``d`` the :class:`sphkit.particles.ParticleData` tuple of arrays; finalisers
+``finalize(i, s0, s1, s2, d)`` receive the sums over neighbours and write into ``d``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class Method(BaseModel, ABC):
+    """Base of every pluggable method: validated parameters, a name, and state."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    name: ClassVar[str] = ""
+    #: the paper or source of the method, shown by ``sphkit plugins``
+    reference: ClassVar[str] = ""
+
+    def cache_key(self):
+        """Hashable identity of the compiled code this method produces."""
+        return (type(self).__module__, type(self).__qualname__, tuple(sorted(self.model_dump().items())))
+
+    # Restart is part of the contract (SPlisHSPlasH's saveState/loadState).
+    def save_state(self) -> dict[str, Any]:
+        """Run-time state to checkpoint (stateless methods return ``{}``)."""
+        return {}
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`save_state` returned."""
+
+
+# --------------------------------------------------------------------------- kernel
+class Kernel(Method):
+    """A radial smoothing kernel ``W(r, h) = sigma_d / h^d * f(r/h)`` with compact support."""
+
+    h_over_dx: float = Field(1.33, gt=0.5, le=4.0, description="smoothing length h over particle spacing dx [-]")
+    #: support radius in units of h
+    support: ClassVar[float]
+
+    @abstractmethod
+    def shape_np(self, q: np.ndarray) -> np.ndarray:
+        """The unnormalised shape f(q), q = r/h (numpy reference)."""
+
+    @abstractmethod
+    def dshape_np(self, q: np.ndarray) -> np.ndarray:
+        """df/dq (numpy reference)."""
+
+    @abstractmethod
+    def make_shape(self):
+        """Return jitted ``(f(q), dfdq(q))`` equal to the numpy references."""
+
+    def normalisation(self, dim: int) -> float:
+        """sigma_d such that the integral of W over R^d is one (numerical quadrature by default)."""
+        from scipy.integrate import quad
+
+        surface = {1: 2.0, 2: 2.0 * np.pi, 3: 4.0 * np.pi}[dim]
+        val, _ = quad(lambda q: float(self.shape_np(np.array(q))) * q ** (dim - 1), 0.0, self.support, limit=200)
+        return 1.0 / (surface * val)
+
+    # numpy references of the dimensional kernel
+    def w_np(self, r, h, dim=2):
+        r = np.asarray(r, dtype=float)
+        q = r / h
+        return np.where(q < self.support, self.normalisation(dim) / h**dim * self.shape_np(np.minimum(q, self.support)), 0.0)
+
+    def dwdr_np(self, r, h, dim=2):
+        r = np.asarray(r, dtype=float)
+        q = r / h
+        return np.where(q < self.support, self.normalisation(dim) / h ** (dim + 1) * self.dshape_np(np.minimum(q, self.support)), 0.0)
+
+    def make(self, h: float, dim: int = 2):
+        """Jitted ``(w(r), dwdr(r))`` for a fixed h, zero outside the support."""
+        from .jit import jit
+
+        f, df = self.make_shape()
+        sig = self.normalisation(dim) / h**dim
+        sigd = sig / h
+        inv_h = 1.0 / h
+        qmax = float(self.support)
+
+        @jit
+        def w(r):
+            q = r * inv_h
+            if q >= qmax:
+                return 0.0
+            return sig * f(q)
+
+        @jit
+        def dwdr(r):
+            q = r * inv_h
+            if q >= qmax:
+                return 0.0
+            return sigd * df(q)
+
+        return w, dwdr
+
+
+# --------------------------------------------------------------------------- EOS
+class EquationOfState(Method):
+    """Pressure as a function of density for one phase (barotropic)."""
+
+    rho0: float = Field(gt=0, description="reference density [kg/m^3]")
+    sound_speed: float | None = Field(None, gt=0, description="reference (artificial) sound speed c0 [m/s]")
+    stiffness: float | None = Field(None, gt=0, description="pressure scale B [Pa]; given instead of sound_speed, "
+                                    "or set from another phase so both share one B")
+    background_pressure: float = Field(0.0, ge=0, description="background pressure P0 added to p [Pa]")
+
+    @model_validator(mode="after")
+    def _one_scale(self):
+        if (self.sound_speed is None) == (self.stiffness is None):
+            raise ValueError("give exactly one of sound_speed [m/s] and stiffness [Pa]")
+        return self
+
+    @property
+    def exponent(self) -> float:
+        """The gamma of ``B = rho0 c0^2 / gamma`` (1 for a linear EOS)."""
+        return 1.0
+
+    @property
+    def B(self) -> float:
+        if self.stiffness is not None:
+            return float(self.stiffness)
+        return self.rho0 * self.sound_speed**2 / self.exponent
+
+    @property
+    def c0(self) -> float:
+        """Reference sound speed sqrt(gamma B / rho0)."""
+        return float(np.sqrt(self.exponent * self.B / self.rho0))
+
+    def with_stiffness(self, B: float) -> "EquationOfState":
+        return self.model_copy(update={"stiffness": float(B), "sound_speed": None})
+
+    @abstractmethod
+    def pressure_np(self, rho):
+        """p(rho) (numpy reference)."""
+
+    @abstractmethod
+    def density_np(self, p):
+        """rho(p), the inverse of :meth:`pressure_np`."""
+
+    @abstractmethod
+    def internal_energy_np(self, rho):
+        """Specific internal energy e(rho) = integral of p/rho^2 drho, up to a constant [J/kg]."""
+
+    @abstractmethod
+    def make(self):
+        """Jitted ``(pressure(rho), density(p))``."""
+
+
+# --------------------------------------------------------------------------- formulation
+class Formulation(Method):
+    """The discrete continuity and momentum (pressure) equations of one pair."""
+
+    @abstractmethod
+    def make(self):
+        """Jitted ``continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz) -> drho_i/dt`` contribution
+        and ``momentum(p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz) -> (ax, az)`` contribution,
+        with ``dv = v_i - v_j`` and ``gw = grad_i W_ij``."""
+
+    @abstractmethod
+    def continuity_np(self, rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
+        """numpy reference of ``continuity``."""
+
+    @abstractmethod
+    def momentum_np(self, p_i, p_j, rho_i, rho_j, m_i, m_j, gwx, gwz):
+        """numpy reference of ``momentum``."""
+
+
+# --------------------------------------------------------------------------- viscosity
+class Viscosity(Method):
+    """A viscous (or artificial-viscous) pair acceleration."""
+
+    @abstractmethod
+    def make(self, h: float):
+        """Jitted ``visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j) -> (ax, az)``
+        on particle i, with ``dv = v_i - v_j``, ``r = x_i - x_j``, ``gw = grad_i W_ij``."""
+
+    @abstractmethod
+    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+        """numpy reference of the compiled function."""
+
+
+# --------------------------------------------------------------------------- boundary
+class BoundaryModel(Method):
+    """How wall and body particles get their pressure, density (and density rate)."""
+
+    layers: int = Field(3, ge=1, le=8, description="number of wall particle layers")
+
+    @abstractmethod
+    def make(self, w, dwdr, wall_eos: EquationOfState, gravity, h: float):
+        """Return ``(pair, finalize)`` for a pass over wall/body particles i with fluid neighbours j.
+        ``w``, ``dwdr`` are the jitted kernel; ``wall_eos`` the phase whose EOS the walls use."""
+
+
+# --------------------------------------------------------------------------- density filter
+class DensityFilter(Method):
+    """A density re-initialisation applied every ``every`` steps (``every = 0``: never)."""
+
+    every: int = Field(20, ge=0, description="apply the filter every this many steps; 0 disables it")
+
+    @abstractmethod
+    def make(self, w):
+        """Return ``(pair, finalize)`` for a pass over fluid particles (self included) that writes
+        the new density into ``d.tmp``."""
+
+
+# --------------------------------------------------------------------------- integrator
+class Integrator(Method):
+    """Advances a list of :class:`sphkit.fields.Field` with rates from ``evaluate()``."""
+
+    #: rate evaluations (force computations) per step
+    evaluations_per_step: ClassVar[int]
+
+    @abstractmethod
+    def step(self, fields, evaluate, dt: float) -> None:
+        """Advance every field by dt. ``evaluate()`` fills each field's rate from the current values."""
+
+    def reset(self) -> None:
+        """Forget cached rates (after particles were re-sorted, filtered or reloaded)."""
+
+
+# --------------------------------------------------------------------------- body
+class Body(Method):
+    """A body made of particles, advanced in the same integrator stages as the fluid."""
+
+    @abstractmethod
+    def make_particles(self, dx: float, layers: int) -> np.ndarray:
+        """Positions (n, dim) of the body's particles."""
+
+    @abstractmethod
+    def fields(self):
+        """The body's own :class:`sphkit.fields.Field` list (pose and velocities)."""
+
+    @abstractmethod
+    def update_particles(self, d, index) -> None:
+        """Set position, velocity and acceleration of the body's particles from its rigid motion."""
+
+
+# --------------------------------------------------------------------------- initial pressure
+class InitialPressure(Method):
+    """The initial (gauge) pressure field, from which initial densities follow through the EOS."""
+
+    @abstractmethod
+    def pressure_np(self, pos: np.ndarray, phase: np.ndarray, rho0: np.ndarray, gravity, info: dict) -> np.ndarray:
+        """Gauge pressure at each fluid particle; ``rho0[phase]`` the phase reference densities;
+        ``info["top"]`` the highest z of the domain, ``info["surface"][k]`` the top of phase k's blocks."""

@@ -1,0 +1,81 @@
+"""Struct-of-arrays particle storage with kind and phase tags."""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+FLUID, WALL, BODY = 0, 1, 2
+KIND_NAMES = {FLUID: "fluid", WALL: "wall", BODY: "body"}
+
+#: The arrays handed to every compiled pass (a numba-friendly namedtuple).
+ParticleData = namedtuple(
+    "ParticleData",
+    ["pos", "vel", "acc", "rho", "drho", "p", "mass", "c", "kind", "phase", "bacc", "body", "tmp"],
+)
+
+_FLOAT_VEC = ("pos", "vel", "acc", "bacc")
+_FLOAT = ("rho", "drho", "p", "mass", "c", "tmp")
+_INT = {"kind": np.int8, "phase": np.int8, "body": np.int32, "ids": np.int64, "mobile": np.uint8}
+
+
+class Particles:
+    """All particles of a run: fluid of every phase, walls and bodies, in contiguous arrays.
+
+    ``pos``, ``vel``, ``acc``, ``bacc`` are (n, dim); the rest are (n,). ``ids`` is
+    the particle's original index (stable through re-sorting), ``mobile`` is 1 for
+    particles the integrator moves (fluid), ``body`` the body index or -1.
+    """
+
+    def __init__(self, n: int, dim: int = 2):
+        self.n, self.dim = int(n), int(dim)
+        for name in _FLOAT_VEC:
+            setattr(self, name, np.zeros((n, dim)))
+        for name in _FLOAT:
+            setattr(self, name, np.zeros(n))
+        for name, dt in _INT.items():
+            setattr(self, name, np.zeros(n, dtype=dt))
+        self.body[:] = -1
+        self.ids[:] = np.arange(n)
+
+    ARRAYS = _FLOAT_VEC + _FLOAT + tuple(_INT)
+
+    @classmethod
+    def from_blocks(cls, blocks, dim=2):
+        """Concatenate dicts of arrays (each with at least ``pos`` and ``kind``)."""
+        n = sum(len(b["pos"]) for b in blocks)
+        p = cls(n, dim)
+        k = 0
+        for b in blocks:
+            m = len(b["pos"])
+            for name, arr in b.items():
+                getattr(p, name)[k:k + m] = arr
+            k += m
+        p.ids[:] = np.arange(n)
+        p.mobile[:] = (p.kind == FLUID)
+        return p
+
+    def data(self) -> ParticleData:
+        return ParticleData(*(getattr(self, f) for f in ParticleData._fields))
+
+    def permute(self, order: np.ndarray):
+        """Reorder every array by ``order`` (new[i] = old[order[i]]), in place."""
+        for name in self.ARRAYS:
+            a = getattr(self, name)
+            a[...] = a[order]
+
+    def count(self, kind=None, phase=None) -> int:
+        m = np.ones(self.n, bool)
+        if kind is not None:
+            m &= self.kind == kind
+        if phase is not None:
+            m &= self.phase == phase
+        return int(m.sum())
+
+    def state(self) -> dict:
+        return {name: getattr(self, name).copy() for name in self.ARRAYS}
+
+    def load(self, state: dict):
+        for name in self.ARRAYS:
+            getattr(self, name)[...] = state[name]

@@ -1,0 +1,331 @@
+"""Scenes are data: pydantic models loadable from TOML or YAML.
+
+Every field is validated before a particle is made: ranges, geometry inside the
+domain, phases referenced but not defined, plugin names and their parameters. A
+scene builds only what it uses (a single-phase scene makes no air particles).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+from .particles import FLUID, WALL, Particles
+
+SIDES = ("left", "right", "bottom", "top")
+Vec2 = tuple[float, float]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Box(_Model):
+    min: Vec2 = Field(description="lower-left corner (x, z) [m]")
+    max: Vec2 = Field(description="upper-right corner (x, z) [m]")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not (self.max[0] > self.min[0] and self.max[1] > self.min[1]):
+            raise ValueError(f"max {self.max} must be above and right of min {self.min}")
+        return self
+
+    def contains(self, pts, tol=0.0):
+        return ((pts[:, 0] >= self.min[0] - tol) & (pts[:, 0] < self.max[0] + tol)
+                & (pts[:, 1] >= self.min[1] - tol) & (pts[:, 1] < self.max[1] + tol))
+
+
+def _method_spec(kind: str, v):
+    """Validate a plugin spec (name or {name, params}) against the registry; returns it normalised."""
+    from .plugins import get_registry
+
+    reg = get_registry()
+    try:
+        obj = reg.create(kind, v)
+    except Exception as e:  # unknown name or bad parameter: say which
+        raise ValueError(str(e)) from None
+    return {"name": obj.name, **obj.model_dump()}
+
+
+class Phase(_Model):
+    stiffness_from: str | None = Field(None, description="take the EOS pressure scale B from this phase "
+                                                         "(one B for all phases, Colagrossi & Landrini 2003)")
+    eos: dict = Field(description="equation of state: {name = ..., parameters}")
+
+    @field_validator("eos")
+    @classmethod
+    def _eos(cls, v, info: ValidationInfo):
+        v = dict(v)
+        if info.data.get("stiffness_from") and "stiffness" not in v and "sound_speed" not in v:
+            v["stiffness"] = 1.0  # placeholder, replaced by the other phase's B at build
+        return _method_spec("eos", v)
+
+
+class Block(_Model):
+    phase: str = Field(description="name of a phase defined in [phases]")
+    min: Vec2 | None = None
+    max: Vec2 | None = None
+    fill: bool = Field(False, description="fill the rest of the domain (min/max not given)")
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if self.fill and (self.min is not None or self.max is not None):
+            raise ValueError("a fill block takes no min/max")
+        if not self.fill:
+            if self.min is None or self.max is None:
+                raise ValueError("a block needs min and max (or fill = true)")
+            Box(min=self.min, max=self.max)
+        return self
+
+
+class Walls(_Model):
+    sides: list[Literal["left", "right", "bottom", "top"]] = Field(default_factory=lambda: ["left", "right", "bottom"])
+    phase: str | None = Field(None, description="phase whose EOS gives the wall density (default: the densest)")
+
+
+class Probe(_Model):
+    name: str
+    position: Vec2
+    quantity: Literal["pressure", "density", "velocity_x", "velocity_z"] = "pressure"
+    phase: str | None = None
+
+
+class Output(_Model):
+    dir: str = "out"
+    every: float = Field(0.05, gt=0, description="simulated time between VTU snapshots [s]")
+    probe_every: float | None = Field(None, gt=0, description="simulated time between probe samples [s] "
+                                                              "(default: every step)")
+    vtu: bool = True
+    png: bool = Field(False, description="also write a PNG snapshot (pyvista, off-screen) at the end")
+
+
+class SchemeSpec(_Model):
+    kernel: str | dict = "renormalized-gaussian"
+    formulation: str | dict = "volume"
+    viscosity: str | dict = {"name": "monaghan-artificial", "alpha": 0.03}
+    boundary: str | dict = "dummy-adami"
+    filter: str | dict = {"name": "shepard", "every": 20}
+    integrator: str | dict = "predictor-corrector"
+
+    @field_validator("kernel", "formulation", "viscosity", "boundary", "filter", "integrator")
+    @classmethod
+    def _known(cls, v, info: ValidationInfo):
+        return _method_spec(info.field_name, v)
+
+
+class Scene(_Model):
+    """A complete case: geometry, phases, scheme, time, probes and output."""
+
+    name: str = "scene"
+    dim: Literal[2] = 2
+    dx: float = Field(gt=0, description="particle spacing [m]")
+    domain: Box = Field(description="the fluid region inside the walls [m]")
+    gravity: Vec2 = (0.0, -9.81)
+    phases: dict[str, Phase]
+    walls: Walls = Field(default_factory=Walls)
+    blocks: list[Block] = Field(min_length=1)
+    initial_pressure: str | dict = "hydrostatic"
+    scheme: SchemeSpec = Field(default_factory=SchemeSpec)
+    dt: float | None = Field(None, gt=0, description="time step [s]; default from cfl")
+    cfl: float = Field(0.1, gt=0, le=1.0, description="dt = cfl h / max c0 when dt is not given")
+    end_time: float = Field(gt=0, description="simulated time [s]")
+    sort_every: int = Field(50, ge=0)
+    probes: list[Probe] = Field(default_factory=list)
+    output: Output = Field(default_factory=Output)
+
+    @field_validator("initial_pressure")
+    @classmethod
+    def _ip(cls, v):
+        return _method_spec("initial_pressure", v)
+
+    @field_validator("phases")
+    @classmethod
+    def _phases(cls, v):
+        if not v:
+            raise ValueError("at least one phase is needed")
+        for name, ph in v.items():
+            if ph.stiffness_from is not None and ph.stiffness_from not in v:
+                raise ValueError(f"phase {name!r}: stiffness_from names {ph.stiffness_from!r}, which is not a "
+                                 f"phase; defined: {', '.join(v)}")
+            if ph.stiffness_from == name:
+                raise ValueError(f"phase {name!r}: stiffness_from cannot name the phase itself")
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        names = list(self.phases)
+        for k, b in enumerate(self.blocks):
+            if b.phase not in self.phases:
+                raise ValueError(f"blocks[{k}].phase: {b.phase!r} is not defined in phases "
+                                 f"(defined: {', '.join(names)})")
+            if not b.fill:
+                inside = Box(min=b.min, max=b.max)
+                d = self.domain
+                tol = 1e-9 * max(abs(v) for v in (*d.min, *d.max, 1.0))
+                if (inside.min[0] < d.min[0] - tol or inside.min[1] < d.min[1] - tol
+                        or inside.max[0] > d.max[0] + tol or inside.max[1] > d.max[1] + tol):
+                    raise ValueError(f"blocks[{k}]: fluid block {b.min}-{b.max} lies outside the domain "
+                                     f"{d.min}-{d.max}")
+        if sum(b.fill for b in self.blocks) > 1:
+            raise ValueError("blocks: at most one block may fill the rest of the domain")
+        if self.walls.phase is not None and self.walls.phase not in self.phases:
+            raise ValueError(f"walls.phase: {self.walls.phase!r} is not defined in phases (defined: {', '.join(names)})")
+        for k, p in enumerate(self.probes):
+            if p.phase is not None and p.phase not in self.phases:
+                raise ValueError(f"probes[{k}].phase: {p.phase!r} is not defined in phases")
+        ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
+        if self.dx > ext / 4:
+            raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")
+        return self
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def used_phases(self) -> list[str]:
+        """Phases with particles, in [phases] order (a phase defined but unused gets no particles)."""
+        used = {b.phase for b in self.blocks}
+        return [n for n in self.phases if n in used]
+
+    def make_eos(self):
+        """The EOS objects of the used phases, with shared stiffness resolved."""
+        from .plugins import get_registry
+
+        reg = get_registry()
+        objs = {n: reg.create("eos", dict(ph.eos)) for n, ph in self.phases.items()}
+        for n, ph in self.phases.items():
+            seen = {n}
+            src = ph.stiffness_from
+            while src is not None and self.phases[src].stiffness_from is not None:
+                if src in seen:
+                    raise ValueError(f"phases.{n}.stiffness_from: cycle through {sorted(seen)}")
+                seen.add(src)
+                src = self.phases[src].stiffness_from
+            if src is not None:
+                objs[n] = objs[n].with_stiffness(objs[src].B)
+        return [objs[n] for n in self.used_phases]
+
+    def scheme_object(self):
+        from .scheme import Scheme
+
+        return Scheme(**{k: dict(v) for k, v in self.scheme.model_dump().items()})
+
+    def lattice(self, lo, hi):
+        dx = self.dx
+        nx = int(round((hi[0] - lo[0]) / dx))
+        nz = int(round((hi[1] - lo[1]) / dx))
+        x = lo[0] + dx * (np.arange(nx) + 0.5)
+        z = lo[1] + dx * (np.arange(nz) + 0.5)
+        X, Z = np.meshgrid(x, z)
+        return np.column_stack([X.ravel(), Z.ravel()])
+
+    def make_particles(self, layers: int, eos):
+        """Fluid particles by blocks (the first block that holds a point takes it) and wall layers."""
+        dx = self.dx
+        used = self.used_phases
+        d = self.domain
+        pts = self.lattice(d.min, d.max)
+        phase = np.full(len(pts), -1, np.int64)
+        for b in self.blocks:
+            if b.fill:
+                continue
+            m = (phase < 0) & Box(min=b.min, max=b.max).contains(pts)
+            phase[m] = used.index(b.phase)
+        for b in self.blocks:
+            if b.fill:
+                phase[phase < 0] = used.index(b.phase)
+        keep = phase >= 0
+        fpos, fphase = pts[keep], phase[keep]
+        rho0 = np.array([e.rho0 for e in eos])
+        surface = [float(fpos[fphase == k, 1].max() + dx / 2) if np.any(fphase == k) else d.max[1]
+                   for k in range(len(eos))]
+        from .plugins import get_registry
+
+        ip = get_registry().create("initial_pressure", dict(self.initial_pressure))
+        pg = ip.pressure_np(fpos, fphase, rho0, self.gravity, {"top": d.max[1], "surface": surface})
+        frho = np.empty(len(fpos))
+        for k, e in enumerate(eos):
+            m = fphase == k
+            frho[m] = e.density_np(e.background_pressure + pg[m])
+        # walls: a lattice over the domain grown by `layers` on each walled side, minus the domain
+        grow = [layers * dx if s in self.walls.sides else 0.0 for s in SIDES]
+        lo = (d.min[0] - grow[0], d.min[1] - grow[2])
+        hi = (d.max[0] + grow[1], d.max[1] + grow[3])
+        wpts = self.lattice(lo, hi)
+        wpts = wpts[~d.contains(wpts, tol=1e-9 * dx)]
+        wall_phase = self.wall_phase_index(eos)
+        we = eos[wall_phase]
+        vol = dx ** self.dim
+        blocks = [
+            dict(pos=fpos, kind=np.full(len(fpos), FLUID), phase=fphase, rho=frho, mass=frho * vol),
+            dict(pos=wpts, kind=np.full(len(wpts), WALL), phase=np.full(len(wpts), wall_phase),
+                 rho=np.full(len(wpts), we.rho0), mass=np.full(len(wpts), we.rho0 * vol),
+                 p=np.full(len(wpts), float(we.pressure_np(we.rho0)))),
+        ]
+        return Particles.from_blocks(blocks, self.dim), (lo, hi)
+
+    def wall_phase_index(self, eos):
+        used = self.used_phases
+        if self.walls.phase is not None and self.walls.phase in used:
+            return used.index(self.walls.phase)
+        return int(np.argmax([e.rho0 for e in eos]))
+
+    def build(self):
+        """(solver, info): the particles made and the scheme compiled."""
+        scheme = self.scheme_object()
+        eos = self.make_eos()
+        particles, (lo, hi) = self.make_particles(scheme.boundary.layers, eos)
+        margin = scheme.kernel.support * scheme.kernel.h_over_dx * self.dx
+        box = (np.array(lo) - margin, np.array(hi) + margin)
+        solver = scheme.build(particles, eos, self.dx, gravity=self.gravity, wall_phase=self.wall_phase_index(eos),
+                              box=box, dt=self.dt, cfl=self.cfl, sort_every=self.sort_every)
+        return solver
+
+    def probe_specs(self):
+        used = self.used_phases
+        out = []
+        for p in self.probes:
+            s = p.model_dump()
+            s["phase_index"] = used.index(p.phase) if p.phase in used else -1
+            out.append(s)
+        return out
+
+
+def _read(path: Path) -> dict:
+    text = path.read_text()
+    if path.suffix in (".yaml", ".yml"):
+        import yaml
+
+        return yaml.safe_load(text) or {}
+    if path.suffix == ".toml":
+        try:
+            import tomllib
+        except ModuleNotFoundError:  # Python < 3.11
+            import tomli as tomllib
+        return tomllib.loads(text)
+    raise ValueError(f"scene file {path}: unknown format {path.suffix!r}; allowed: .toml, .yaml, .yml")
+
+
+def load_scene(path, overrides: dict | None = None) -> Scene:
+    """Load and validate a scene from TOML or YAML; ``overrides`` maps dotted keys to values."""
+    path = Path(path)
+    if not path.exists():
+        builtin = Path(__file__).parent / "scenes" / f"{path.name}.toml"
+        if builtin.exists():
+            path = builtin
+        else:
+            raise FileNotFoundError(f"no scene file {path} (built-in scenes: {', '.join(builtin_scenes())})")
+    data = _read(path)
+    for key, val in (overrides or {}).items():
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = val
+    return Scene.model_validate(data)
+
+
+def builtin_scenes() -> list[str]:
+    return sorted(p.stem for p in (Path(__file__).parent / "scenes").glob("*.toml"))

@@ -1,0 +1,161 @@
+"""The Scheme builder: one Kernel, a Formulation, a Viscosity, a BoundaryModel, a
+DensityFilter and an Integrator (found by name in the registry), fused with an
+EquationOfState per phase into the compiled passes of a :class:`~sphkit.solver.Solver`.
+
+Compiled passes are cached per (methods, parameters, h, gravity) in this process,
+so building the same scheme twice compiles once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .executor import kind_mask, make_interaction, make_particle_pass, make_phase_select
+from .particles import BODY, FLUID, WALL
+
+DEFAULTS = dict(
+    kernel="renormalized-gaussian",
+    formulation="volume",
+    viscosity={"name": "monaghan-artificial", "alpha": 0.03},
+    boundary="dummy-adami",
+    filter={"name": "shepard", "every": 20},
+    integrator="predictor-corrector",
+)
+ROLES = {"kernel": "kernel", "formulation": "formulation", "viscosity": "viscosity", "boundary": "boundary",
+         "filter": "filter", "integrator": "integrator"}
+
+_CACHE: dict = {}
+
+
+@dataclass
+class CompiledScheme:
+    """The fused, compiled passes of one scheme (plain functions, no objects inside)."""
+
+    w: object
+    dwdr: object
+    eos_pass: object
+    wall_pass: object
+    fluid_pass: object
+    filter_pass: object
+    filter_copy: object
+
+
+class Scheme:
+    """A composition of methods. Each argument is a registered name, a ``{"name": ..., **params}``
+    dict or a method object; the defaults reproduce Cao et al.
+
+    >>> s = Scheme(kernel="wendland-c2", viscosity={"name": "monaghan-artificial", "alpha": 0.02})
+    """
+
+    def __init__(self, registry=None, **methods):
+        from .plugins import get_registry
+
+        unknown = set(methods) - set(ROLES)
+        if unknown:
+            raise TypeError(f"unknown scheme part(s) {sorted(unknown)}; allowed: {', '.join(ROLES)}")
+        reg = registry or get_registry()
+        for role, kind in ROLES.items():
+            setattr(self, role, reg.create(kind, methods.get(role, DEFAULTS[role])))
+
+    def describe(self) -> dict:
+        return {role: {"name": getattr(self, role).name, **getattr(self, role).model_dump()} for role in ROLES}
+
+    def __repr__(self):
+        return "Scheme(" + ", ".join(f"{r}={getattr(self, r).name!r}" for r in ROLES) + ")"
+
+    # ------------------------------------------------------------------ compile
+    def compile(self, h: float, phases, wall_phase: int, gravity, dim: int = 2) -> CompiledScheme:
+        key = (
+            tuple(getattr(self, r).cache_key() for r in ("kernel", "formulation", "viscosity", "boundary", "filter")),
+            float(h), int(dim), tuple(e.cache_key() for e in phases), int(wall_phase), tuple(map(float, gravity)),
+        )
+        hit = _CACHE.get(key)
+        if hit is None:
+            hit = _CACHE[key] = self._compile(h, phases, wall_phase, gravity, dim)
+        return hit
+
+    def _compile(self, h, phases, wall_phase, gravity, dim):
+        from .jit import jit
+
+        if dim != 2:
+            raise NotImplementedError("the compiled pair loops are 2D for now (dim = 2)")
+        w, dwdr = self.kernel.make(h, dim)
+        continuity, momentum = self.formulation.make()
+        visc = self.viscosity.make(h)
+        p_of = make_phase_select([e.make()[0] for e in phases])
+        gx, gz = float(gravity[0]), float(gravity[1])
+
+        @jit
+        def eos_fn(i, d):
+            d.p[i] = p_of(d.phase[i], d.rho[i])
+
+        @jit
+        def fluid_pair(i, j, rx, rz, r, d):
+            f = dwdr(r) / r
+            gwx = f * rx
+            gwz = f * rz
+            dvx = d.vel[i, 0] - d.vel[j, 0]
+            dvz = d.vel[i, 1] - d.vel[j, 1]
+            rho_i = d.rho[i]
+            rho_j = d.rho[j]
+            m_i = d.mass[i]
+            m_j = d.mass[j]
+            drho = continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz)
+            ax, az = momentum(d.p[i], d.p[j], rho_i, rho_j, m_i, m_j, gwx, gwz)
+            vx, vz = visc(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
+            return drho, ax + vx, az + vz
+
+        @jit
+        def fluid_finalize(i, s0, s1, s2, d):
+            d.drho[i] = s0
+            d.acc[i, 0] = s1 + gx
+            d.acc[i, 1] = s2 + gz
+
+        @jit
+        def copy_tmp(i, d):
+            d.rho[i] = d.tmp[i]
+
+        bpair, bfin = self.boundary.make(w, dwdr, phases[wall_phase], gravity, h)
+        fpair, ffin = self.filter.make(w)
+        fluid, solid = kind_mask(FLUID), kind_mask(WALL, BODY)
+        return CompiledScheme(
+            w=w,
+            dwdr=dwdr,
+            eos_pass=make_particle_pass(eos_fn, fluid),
+            wall_pass=make_interaction(bpair, bfin, solid, fluid),
+            fluid_pass=make_interaction(fluid_pair, fluid_finalize, fluid, fluid | solid),
+            filter_pass=make_interaction(fpair, ffin, fluid, fluid, include_self=True),
+            filter_copy=make_particle_pass(copy_tmp, fluid),
+        )
+
+    # ------------------------------------------------------------------ build
+    def build(self, particles, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None,
+              box=None, dt: float | None = None, cfl: float = 0.1, sort_every: int = 50, bodies=()):
+        """A :class:`~sphkit.solver.Solver` for ``particles`` with one EOS per phase index.
+
+        ``box`` = (lo, hi) bounds the neighbour grid (default: the particles' bounding box
+        plus one support). ``dt`` defaults to ``cfl * h / max c0`` over the phases present.
+        """
+        from .solver import Solver
+
+        phases = list(phases)
+        if not phases:
+            raise ValueError("phases: at least one equation of state is needed")
+        if wall_phase is None:
+            wall_phase = int(np.argmax([e.rho0 for e in phases]))
+        h = self.kernel.h_over_dx * dx
+        compiled = self.compile(h, phases, wall_phase, gravity, particles.dim)
+        c0 = np.array([e.c0 for e in phases])
+        fl = particles.kind == FLUID
+        particles.c[fl] = c0[particles.phase[fl]]
+        particles.c[~fl] = c0[wall_phase]
+        present = np.unique(particles.phase[fl]) if fl.any() else np.array([wall_phase])
+        dt_cfl = cfl * h / float(c0[present].max())
+        g = float(np.hypot(*gravity))
+        if g > 0:
+            dt_cfl = min(dt_cfl, 0.25 * np.sqrt(h / g))
+        return Solver(self, compiled, particles, phases, dx=dx, h=h, gravity=gravity,
+                      dt=dt if dt is not None else dt_cfl, dt_cfl=dt_cfl, box=box, sort_every=sort_every,
+                      wall_phase=wall_phase, bodies=bodies)
