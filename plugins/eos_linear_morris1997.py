@@ -15,6 +15,9 @@ class LinearEOS(EquationOfState):
     def pressure_np(self, rho):
         return self.B * (np.asarray(rho, float) / self.rho0 - 1.0) + self.background_pressure
 
+    def sound_speed_np(self, rho):
+        return np.sqrt(self.B / self.rho0) + 0.0 * np.asarray(rho, float)
+
     def density_np(self, p):
         return self.rho0 * ((np.asarray(p, float) - self.background_pressure) / self.B + 1.0)
 

@@ -31,6 +31,9 @@ class TaitCohesion(EquationOfState):
         rho = np.asarray(rho, float)
         return self.B * self.gamma / self.rho0 * (rho / self.rho0) ** (self.gamma - 1.0) - 2.0 * self.chi * rho
 
+    def sound_speed_np(self, rho):
+        return np.sqrt(self.dpdrho_np(rho))
+
     def density_np(self, p):
         p = np.asarray(p, float)
         rho = self.rho0 * np.maximum((p - self.background_pressure) / self.B + 1.0, 1e-12) ** (1.0 / self.gamma)

@@ -1,6 +1,11 @@
 """Shepard density filter over one phase (Colagrossi & Landrini 2003; Cao et al. Eqs 12-13).
 
 rho_i = sum_j m_j W_ij / sum_j V_j W_ij, j of the same phase as i, self included; every n steps.
+
+Walls: dummy wall particles carry the wall phase's (water's) density from Eq. 17, so they are
+counted as particles of that phase (``include_walls = true``, sphkit's reading). Without them
+(``include_walls = false``, the most literal reading) the sum near a wall sees only the fluid
+above and the filter pulls the floor pressure of a tank at rest ~7% low at H/dx = 20.
 """
 
 from pydantic import Field
@@ -14,6 +19,11 @@ class Shepard(DensityFilter):
 
     name = "shepard"
     reference = "Cao et al. Eqs 12-13; Colagrossi & Landrini 2003"
+    include_walls: bool = Field(True, description="count wall/body particles as particles of the wall phase")
+
+    @property
+    def includes_walls(self):
+        return self.include_walls
 
     def make(self, w):
         @jit

@@ -153,6 +153,10 @@ class EquationOfState(Method):
         """rho(p), the inverse of :meth:`pressure_np`."""
 
     @abstractmethod
+    def sound_speed_np(self, rho):
+        """c(rho) = sqrt(dp/drho) (numpy reference)."""
+
+    @abstractmethod
     def internal_energy_np(self, rho):
         """Specific internal energy e(rho) = integral of p/rho^2 drho, up to a constant [J/kg]."""
 
@@ -211,6 +215,11 @@ class DensityFilter(Method):
     """A density re-initialisation applied every ``every`` steps (``every = 0``: never)."""
 
     every: int = Field(20, ge=0, description="apply the filter every this many steps; 0 disables it")
+
+    @property
+    def includes_walls(self) -> bool:
+        """Whether wall and body particles are neighbours in the filter's sums."""
+        return False
 
     @abstractmethod
     def make(self, w):

@@ -104,6 +104,7 @@ class Output(_Model):
 
 
 class SchemeSpec(_Model):
+    model_config = ConfigDict(extra="forbid", validate_default=True)
     kernel: str | dict = "renormalized-gaussian"
     formulation: str | dict = "volume"
     viscosity: str | dict = {"name": "monaghan-artificial", "alpha": 0.03}
@@ -120,6 +121,7 @@ class SchemeSpec(_Model):
 class Scene(_Model):
     """A complete case: geometry, phases, scheme, time, probes and output."""
 
+    model_config = ConfigDict(extra="forbid", validate_default=True)
     name: str = "scene"
     dim: Literal[2] = 2
     dx: float = Field(gt=0, description="particle spacing [m]")
@@ -210,7 +212,7 @@ class Scene(_Model):
     def scheme_object(self):
         from .scheme import Scheme
 
-        return Scheme(**{k: dict(v) for k, v in self.scheme.model_dump().items()})
+        return Scheme(**self.scheme.model_dump())
 
     def lattice(self, lo, hi):
         dx = self.dx

@@ -126,7 +126,8 @@ class Scheme:
             eos_pass=make_particle_pass(eos_fn, fluid),
             wall_pass=make_interaction(bpair, bfin, solid, fluid),
             fluid_pass=make_interaction(fluid_pair, fluid_finalize, fluid, fluid | solid),
-            filter_pass=make_interaction(fpair, ffin, fluid, fluid, include_self=True),
+            filter_pass=make_interaction(fpair, ffin, fluid, fluid | (solid if self.filter.includes_walls else 0),
+                                         include_self=True),
             filter_copy=make_particle_pass(copy_tmp, fluid),
         )
 

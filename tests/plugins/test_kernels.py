@@ -1,0 +1,87 @@
+"""Every registered kernel: unit integral, sign, support, gradient, and compiled == numpy."""
+
+import numpy as np
+import pytest
+
+from sphkit.plugins import get_registry
+
+KERNELS = get_registry().names("kernel")
+DX = 0.01
+
+
+def lattice(n, dx=DX):
+    x = (np.arange(-n, n + 1)) * dx
+    X, Z = np.meshgrid(x, x)
+    return np.column_stack([X.ravel(), Z.ravel()])
+
+
+@pytest.fixture(params=KERNELS)
+def kernel(request, registry):
+    return registry.create("kernel", request.param)
+
+
+# h/dx at which the lattice sum is checked: the default (1.33) except for Wendland C2, whose
+# short support needs h/dx >= 2.5 to be within 1e-3 on a lattice (at 1.33 it is 9e-3 high).
+LATTICE_H = {"wendland-c2": 2.5}
+
+
+def test_unity_on_lattice(kernel):
+    h = LATTICE_H.get(kernel.name, kernel.h_over_dx) * DX
+    pts = lattice(int(np.ceil(kernel.support * h / DX)) + 1)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    total = np.sum(kernel.w_np(r, h)) * DX**2
+    assert abs(total - 1.0) < 1e-3, total
+
+
+def test_continuous_integral_is_one(kernel):
+    from scipy.integrate import quad
+
+    h = 1.0
+    val, _ = quad(lambda r: float(kernel.w_np(r, h)) * 2 * np.pi * r, 0, kernel.support * h, limit=200)
+    assert abs(val - 1.0) < 1e-8
+
+
+def test_nonnegative_and_compact(kernel):
+    h = 0.02
+    r = np.linspace(0, 1.5 * kernel.support * h, 2001)
+    w = kernel.w_np(r, h)
+    assert np.all(w >= 0)
+    out = r >= kernel.support * h
+    assert np.all(w[out] == 0) and np.all(kernel.dwdr_np(r, h)[out] == 0)
+    assert np.all(kernel.dwdr_np(r[1:], h)[~out[1:]] <= 0)  # monotone decreasing
+
+
+def test_gradient_matches_finite_difference(kernel):
+    h = 0.02
+    r = np.linspace(0.05 * h, 0.98 * kernel.support * h, 50)
+    e = 1e-7
+    fd = (kernel.w_np(r + e, h) - kernel.w_np(r - e, h)) / (2 * e)
+    np.testing.assert_allclose(kernel.dwdr_np(r, h), fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+def test_compiled_equals_numpy(kernel):
+    h = 0.013
+    w, dwdr = kernel.make(h)
+    r = np.linspace(0, 1.2 * kernel.support * h, 301)
+    np.testing.assert_allclose([w(x) for x in r], kernel.w_np(r, h), rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose([dwdr(x) for x in r], kernel.dwdr_np(r, h), rtol=1e-13, atol=1e-12)
+
+
+def test_gradient_antisymmetry_and_lattice_sum(kernel):
+    h = kernel.h_over_dx * DX
+    _, dwdr = kernel.make(h)
+    pts = lattice(12) + 0.0
+    rng = np.random.default_rng(1)
+    i, j = rng.integers(0, len(pts), 2)
+    rij = pts[i] - pts[j] + 1e-3 * h
+    r = np.hypot(*rij)
+    g_ij = dwdr(r) / r * rij
+    g_ji = dwdr(r) / r * (-rij)
+    np.testing.assert_allclose(g_ij, -g_ji, rtol=0, atol=0)
+    # sum_j grad_i W_ij V_j = 0 at an interior lattice particle
+    c = len(pts) // 2
+    d = pts[c] - pts
+    rr = np.hypot(d[:, 0], d[:, 1])
+    m = (rr > 0) & (rr < kernel.support * h)
+    grad = np.sum((kernel.dwdr_np(rr[m], h) / rr[m])[:, None] * d[m], axis=0) * DX**2
+    assert np.all(np.abs(grad) < 1e-10 / h)

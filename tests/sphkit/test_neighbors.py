@@ -1,0 +1,39 @@
+"""The cell-linked list finds exactly the pairs cKDTree finds."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from sphkit.neighbors import CellGrid
+
+
+def _pairs_kdtree(pos, r):
+    t = cKDTree(pos)
+    s = t.query_pairs(r, output_type="ndarray")
+    d = np.hypot(*(pos[s[:, 0]] - pos[s[:, 1]]).T)
+    s = s[d < r]  # strict, as the cell list
+    return {(int(a), int(b)) for a, b in s} | {(int(b), int(a)) for a, b in s}
+
+
+@pytest.mark.parametrize("case", ["uniform", "clustered", "edges", "outside"])
+def test_same_pairs_as_ckdtree(case):
+    rng = np.random.default_rng(11)
+    lo, hi, r = np.array([0.0, 0.0]), np.array([1.0, 0.6]), 0.07
+    if case == "uniform":
+        pos = rng.uniform(lo, hi, (3000, 2))
+    elif case == "clustered":  # most cells empty
+        pos = np.concatenate([rng.normal([0.2, 0.2], 0.02, (800, 2)), rng.normal([0.8, 0.5], 0.01, (300, 2))])
+    elif case == "edges":  # on cell boundaries and the box edges
+        g = np.arange(0, 1.0001, r)
+        X, Z = np.meshgrid(g, g[g <= 0.6])
+        pos = np.column_stack([X.ravel(), Z.ravel()])
+        pos = np.concatenate([pos, rng.uniform(lo, hi, (500, 2))])
+    else:  # some particles outside the grid: clamped into edge cells, pairs still exact
+        pos = rng.uniform(lo - 0.2, hi + 0.2, (2000, 2))
+    grid = CellGrid(lo, hi, r, len(pos))
+    grid.bin(pos)
+    got = grid.pairs(pos)
+    got = {(int(a), int(b)) for a, b in got}
+    assert got == _pairs_kdtree(pos, r)
+    # the cell-sorted order is a permutation
+    assert sorted(grid.order.tolist()) == list(range(len(pos)))

@@ -1,0 +1,110 @@
+"""Bad scenes are refused with errors that name the field; good ones build what they use."""
+
+import copy
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from sphkit.scene import Scene, load_scene
+
+BASE = dict(
+    name="tank",
+    dx=0.02,
+    end_time=0.01,
+    domain={"min": [0.0, 0.0], "max": [0.4, 0.4]},
+    phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 20.0}}},
+    blocks=[{"phase": "water", "min": [0.0, 0.0], "max": [0.4, 0.2]}],
+)
+
+
+def bad(path, value):
+    d = copy.deepcopy(BASE)
+    node = d
+    keys = path.split(".")
+    for k in keys[:-1]:
+        node = node[int(k)] if k.isdigit() else node[k]
+    k = keys[-1]
+    if k.isdigit():
+        node[int(k)] = value
+    else:
+        node[k] = value
+    return d
+
+
+CASES = [
+    ("dx", -0.01, "dx"),
+    ("dx", 0.3, "too coarse"),
+    ("end_time", 0.0, "end_time"),
+    ("scheme", {"kernel": "gausian"}, "scheme.kernel"),
+    ("scheme", {"viscosity": {"name": "monaghan-artificial", "alpha": -1}}, "scheme.viscosity"),
+    ("scheme", {"viscosity": {"name": "monaghan-artificial", "alfa": 0.1}}, "alfa"),
+    ("blocks.0.max", [0.5, 0.2], "outside the domain"),
+    ("blocks.0.phase", "oil", "blocks[0].phase"),
+    ("phases.water.eos", {"name": "tait", "rho0": 1000.0}, "phases.water.eos"),
+    ("phases.water.eos", {"name": "steam", "rho0": 1.0, "sound_speed": 1.0}, "unknown eos"),
+    ("domain", {"min": [0.0, 0.0], "max": [-1.0, 0.4]}, "domain"),
+    ("walls", {"sides": ["left", "roof"]}, "walls.sides"),
+    ("walls", {"phase": "air"}, "walls.phase"),
+    ("initial_pressure", "hydrostatik", "initial_pressure"),
+    ("cfl", 2.0, "cfl"),
+    ("probes", [{"name": "p", "position": [0.1, 0.1], "quantity": "vorticity"}], "probes.0.quantity"),
+    ("gravity", [0.0], "gravity"),
+    ("colour", "blue", "colour"),
+]
+
+
+@pytest.mark.parametrize("path,value,needle", CASES, ids=[c[0] + ":" + c[2] for c in CASES])
+def test_bad_scene_names_the_field(path, value, needle):
+    with pytest.raises(ValidationError) as e:
+        Scene.model_validate(bad(path, value))
+    text = str(e.value)
+    locs = " ".join(".".join(map(str, err["loc"])) for err in e.value.errors())
+    assert needle in text or needle in locs, text
+
+
+def test_phase_used_but_not_defined():
+    d = copy.deepcopy(BASE)
+    d["blocks"].append({"phase": "air", "fill": True})
+    with pytest.raises(ValidationError, match="'air' is not defined in phases"):
+        Scene.model_validate(d)
+
+
+def test_stiffness_from_unknown_phase():
+    d = copy.deepcopy(BASE)
+    d["phases"]["air"] = {"stiffness_from": "oil", "eos": {"name": "tait", "rho0": 1.29, "gamma": 1.4}}
+    with pytest.raises(ValidationError, match="stiffness_from names 'oil'"):
+        Scene.model_validate(d)
+
+
+def test_single_phase_makes_no_air(tmp_path):
+    scene = load_scene("dam-break-single", {"dx": 0.06})
+    eos = scene.make_eos()
+    particles, _ = scene.make_particles(3, eos)
+    assert len(eos) == 1 and set(np.unique(particles.phase)) == {0}
+    multi = load_scene("dam-break", {"dx": 0.06})
+    p2, _ = multi.make_particles(3, multi.make_eos())
+    assert set(np.unique(p2.phase[p2.kind == 0])) == {0, 1}
+
+
+def test_yaml_and_toml_load_the_same(tmp_path):
+    import yaml
+
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(BASE))
+    s = load_scene(tmp_path / "s.yaml")
+    assert s.dx == BASE["dx"] and s.phases["water"].eos["name"] == "tait"
+    with pytest.raises(ValueError, match="unknown format"):
+        (tmp_path / "s.txt").write_text("x")
+        load_scene(tmp_path / "s.txt")
+
+
+def test_greco_initial_pressure_boundary_values():
+    from sphkit.plugins import get_registry
+
+    ip = get_registry().create("initial_pressure", {"name": "dam-break-greco", "front": 1.2, "height": 0.6})
+    z = np.linspace(0, 0.6, 7)
+    front = ip.heavy_np(np.full_like(z, 1.2), z)
+    far = ip.heavy_np(np.full_like(z, -5.0), z)
+    np.testing.assert_allclose(front, 0.0, atol=2e-3)  # zero on the front face (series truncation)
+    np.testing.assert_allclose(far, 1.0 - z / 0.6, atol=1e-6)  # hydrostatic far back
+    np.testing.assert_allclose(ip.heavy_np(np.array([0.5]), np.array([0.6])), 0.0, atol=1e-9)  # zero on top
