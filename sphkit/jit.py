@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import functools
 
-_OPTIONS = dict(nogil=True, fastmath=False, error_model="numpy", boundscheck=False)
+# fast-math without "nnan"/"ninf": NaN and inf stay detectable by the health checks
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+_OPTIONS = dict(nogil=True, fastmath=FASTMATH, error_model="numpy", boundscheck=False)
 
 
 def jit(fn=None, **kw):
