@@ -46,22 +46,49 @@ def make_sampler(w, radius):
     return sample
 
 
+def patch_points(position, size=0.0, tangent=(0.0, 1.0), points=9):
+    """The sample points of a probe: its position, or ``points`` evenly spread over a patch."""
+    c = np.asarray(position, float)
+    if size <= 0:
+        return c.reshape(1, 2)
+    t = np.asarray(tangent, float)
+    t = t / np.hypot(*t)
+    s = (np.arange(points) + 0.5) / points - 0.5  # midpoints of equal sub-segments
+    return c + size * s[:, None] * t
+
+
 class ProbeSet:
-    """Several point probes sampled together and written as one CSV (time in the first column)."""
+    """Probes sampled together and written as one CSV (time in the first column).
+
+    Each probe is a point, or a patch averaged over its sample points (points where no fluid is in
+    reach are left out of the mean; a patch with none reads NaN). Pressure is gauge, p - P0 of the
+    sampled phase (or of the densest phase when the probe takes all phases).
+    """
 
     def __init__(self, specs, solver):
         self.specs = list(specs)
         self.names = [s["name"] for s in self.specs]
-        self.points = np.array([s["position"] for s in self.specs], float).reshape(-1, 2)
+        self.pts = [patch_points(s["position"], s.get("size", 0.0), s.get("tangent", (0.0, 1.0)),
+                                 s.get("points", 9)) for s in self.specs]
         self.qty = [QUANTITIES.index(s.get("quantity", "pressure")) for s in self.specs]
         self.phase = [s.get("phase_index", -1) for s in self.specs]
+        p0 = [e.background_pressure for e in solver.phases]
+        self.offset = [(p0[ph] if ph >= 0 else p0[solver.wall_phase]) if q == 0 else 0.0
+                       for ph, q in zip(self.phase, self.qty)]
         self.sampler = make_sampler(solver.c.w, solver.scheme.kernel.support * solver.h)
         self.rows = []
 
-    def sample(self, solver):
+    def values(self, solver):
         d = solver.particles.data()
-        vals = [float(self.sampler(self.points[k:k + 1], d, self.qty[k], self.phase[k])[0])
-                for k in range(len(self.specs))]
+        out = []
+        for k in range(len(self.specs)):
+            v = self.sampler(self.pts[k], d, self.qty[k], self.phase[k])
+            v = v[np.isfinite(v)]
+            out.append(float(v.mean()) - self.offset[k] if v.size else float("nan"))
+        return out
+
+    def sample(self, solver):
+        vals = self.values(solver)
         self.rows.append([solver.time] + vals)
         return vals
 

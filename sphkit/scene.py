@@ -88,10 +88,16 @@ class Walls(_Model):
 
 
 class Probe(_Model):
+    """A point probe, or (``size > 0``) the average over a patch of length ``size`` along ``tangent``
+    centred on ``position`` (a pressure sensor's face on a wall). Pressure is gauge: p - P0."""
+
     name: str
     position: Vec2
     quantity: Literal["pressure", "density", "velocity_x", "velocity_z"] = "pressure"
     phase: str | None = None
+    size: float = Field(0.0, ge=0, description="patch length [m] (0: a point)")
+    tangent: Vec2 = Field((0.0, 1.0), description="direction of the patch")
+    points: int = Field(9, ge=2, le=200, description="sample points across the patch")
 
 
 class Output(_Model):

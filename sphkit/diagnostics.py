@@ -1,0 +1,66 @@
+"""Diagnostics sampled during a run: the energy budget of Cao et al. Eq. 20.
+
+E_k = sum 1/2 m v^2, E_p = -sum m g . x, and the internal energy change
+dE = sum m [e(rho) - e(rho_initial)] with e(rho) = int p/rho^2 drho from each phase's EOS
+(closed form for Tait with cohesion). eps = (E_k + E_p + dE - E_k0 - E_p0) / E_p0, with E_p0
+measured from the lowest fluid particle so that it is the column's potential energy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .output import atomic_write_text
+from .particles import FLUID
+
+
+class EnergyMonitor:
+    """Energy per phase and in total; one row per :meth:`sample`."""
+
+    def __init__(self, solver, names=None):
+        p = solver.particles
+        self.g = np.asarray(solver.gravity, float)
+        self.phases = solver.phases
+        self.names = list(names) if names else [f"phase{k}" for k in range(len(self.phases))]
+        fl = p.kind == FLUID
+        self.e_init = np.zeros(p.n)  # indexed by particle id
+        for k, eos in enumerate(self.phases):
+            m = fl & (p.phase == k)
+            self.e_init[p.ids[m]] = eos.internal_energy_np(p.rho[m])
+        gz = self.g / (np.hypot(*self.g) or 1.0)
+        self.z_ref = float(np.min(-(p.pos[fl] @ gz))) if fl.any() else 0.0  # lowest point along g
+        first = self.parts(solver)
+        self.ek0 = sum(first[f"Ek_{n}"] for n in self.names)
+        self.ep0 = sum(first[f"Ep_{n}"] for n in self.names)
+        self.rows = []
+
+    def parts(self, solver):
+        p = solver.particles
+        fl = p.kind == FLUID
+        gn = np.hypot(*self.g)
+        out = {}
+        for k, (name, eos) in enumerate(zip(self.names, self.phases)):
+            m = fl & (p.phase == k)
+            mass = p.mass[m]
+            ek = 0.5 * float(np.sum(mass * np.sum(p.vel[m] ** 2, axis=1)))
+            h = -(p.pos[m] @ (self.g / gn)) - self.z_ref if gn > 0 else np.zeros(m.sum())
+            ep = float(np.sum(mass * gn * h))
+            de = float(np.sum(mass * (eos.internal_energy_np(p.rho[m]) - self.e_init[p.ids[m]])))
+            out[f"Ek_{name}"], out[f"Ep_{name}"], out[f"dE_{name}"] = ek, ep, de
+        return out
+
+    def sample(self, solver) -> dict:
+        row = {"time": solver.time, **self.parts(solver)}
+        total = sum(row[f"{a}_{n}"] for a in ("Ek", "Ep", "dE") for n in self.names)
+        row["E_total"] = total
+        ref = self.ep0 if self.ep0 > 0 else max(self.ek0, 1e-300)
+        row["eps"] = (total - self.ek0 - self.ep0) / ref
+        self.rows.append(row)
+        return row
+
+    def write_csv(self, path):
+        if not self.rows:
+            return
+        cols = list(self.rows[0])
+        lines = [",".join(cols)] + [",".join(f"{r[c]:.10g}" for c in cols) for r in self.rows]
+        atomic_write_text(path, "\n".join(lines) + "\n")
