@@ -38,12 +38,12 @@ def make_interaction(pair, finalize, targets: int, sources: int, include_self: b
             ci = g.cell[i]
             cz0 = ci // g.ncx
             cx0 = ci - cz0 * g.ncx
-            lo_x = max(cx0 - 1, 0)
-            hi_x = min(cx0 + 1, g.ncx - 1)
+            lo_x = max(cx0 - g.reach, 0)
+            hi_x = min(cx0 + g.reach, g.ncx - 1)
             s0 = 0.0
             s1 = 0.0
             s2 = 0.0
-            for cz in range(max(cz0 - 1, 0), min(cz0 + 2, g.ncz)):
+            for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
                 row = cz * g.ncx
                 for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
                     j = g.order[k]

@@ -1,8 +1,9 @@
 """Cell-linked list neighbour search (2D), compiled with numba.
 
-Cells are squares of side >= the kernel support, numbered row-major
-(``c = cz * ncx + cx``) so that the three cells of one row are contiguous in the
-cell-sorted order: a pair loop scans each neighbouring row as one range.
+Cells are squares of side radius / reach (reach = 2 by default: 5 x 5 cells of half the
+support hold 100 dx^2 of candidates against 144 dx^2 for 3 x 3 cells of the full support),
+numbered row-major (``c = cz * ncx + cx``) so that the cells of one row are contiguous in
+the cell-sorted order: a pair loop scans each neighbouring row as one range.
 Particles outside the grid are clamped into its edge cells (the distance check
 stays exact; the health checks report them).
 """
@@ -15,7 +16,7 @@ import numpy as np
 
 from .jit import jit
 
-GridData = namedtuple("GridData", ["start", "order", "cell", "x0", "z0", "inv", "ncx", "ncz", "r2max"])
+GridData = namedtuple("GridData", ["start", "order", "cell", "x0", "z0", "inv", "ncx", "ncz", "r2max", "reach"])
 
 _k = {}
 
@@ -58,9 +59,9 @@ def _kernels():
                     ci = g.cell[i]
                     cz0 = ci // g.ncx
                     cx0 = ci - cz0 * g.ncx
-                    lo_x = max(cx0 - 1, 0)
-                    hi_x = min(cx0 + 1, g.ncx - 1)
-                    for cz in range(max(cz0 - 1, 0), min(cz0 + 2, g.ncz)):
+                    lo_x = max(cx0 - g.reach, 0)
+                    hi_x = min(cx0 + g.reach, g.ncx - 1)
+                    for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
                         for k in range(g.start[cz * g.ncx + lo_x], g.start[cz * g.ncx + hi_x + 1]):
                             j = g.order[k]
                             if j == i:
@@ -82,16 +83,21 @@ def _kernels():
 class CellGrid:
     """A uniform grid of cells over a box, re-binned every evaluation."""
 
-    def __init__(self, lo, hi, radius: float, n: int):
+    def __init__(self, lo, hi, radius: float, n: int, reach: int = 2):
+        """Cells of side radius / reach; a particle's neighbours lie within ``reach`` cells."""
         lo = np.asarray(lo, float)
         hi = np.asarray(hi, float)
         if radius <= 0:
             raise ValueError("neighbour radius must be > 0")
+        if reach < 1:
+            raise ValueError("reach must be >= 1")
         self.radius = float(radius)
+        self.reach = int(reach)
+        size = self.radius / self.reach
         self.x0, self.z0 = float(lo[0]), float(lo[1])
-        self.ncx = max(1, int(np.ceil((hi[0] - lo[0]) / radius)))
-        self.ncz = max(1, int(np.ceil((hi[1] - lo[1]) / radius)))
-        self.inv = 1.0 / radius
+        self.ncx = max(1, int(np.ceil((hi[0] - lo[0]) / size)))
+        self.ncz = max(1, int(np.ceil((hi[1] - lo[1]) / size)))
+        self.inv = 1.0 / size
         nc = self.ncx * self.ncz
         self.start = np.zeros(nc + 1, np.int64)
         self.cursor = np.zeros(nc, np.int64)
@@ -107,7 +113,7 @@ class CellGrid:
 
     def data(self) -> GridData:
         return GridData(self.start, self.order, self.cell, self.x0, self.z0, self.inv, self.ncx, self.ncz,
-                        self.radius**2)
+                        self.radius**2, self.reach)
 
     def pairs(self, pos):
         """All ordered pairs closer than the radius (after :meth:`bin`)."""

@@ -15,8 +15,9 @@ def _pairs_kdtree(pos, r):
     return {(int(a), int(b)) for a, b in s} | {(int(b), int(a)) for a, b in s}
 
 
+@pytest.mark.parametrize("reach", [1, 2, 3])
 @pytest.mark.parametrize("case", ["uniform", "clustered", "edges", "outside"])
-def test_same_pairs_as_ckdtree(case):
+def test_same_pairs_as_ckdtree(case, reach):
     rng = np.random.default_rng(11)
     lo, hi, r = np.array([0.0, 0.0]), np.array([1.0, 0.6]), 0.07
     if case == "uniform":
@@ -30,7 +31,7 @@ def test_same_pairs_as_ckdtree(case):
         pos = np.concatenate([pos, rng.uniform(lo, hi, (500, 2))])
     else:  # some particles outside the grid: clamped into edge cells, pairs still exact
         pos = rng.uniform(lo - 0.2, hi + 0.2, (2000, 2))
-    grid = CellGrid(lo, hi, r, len(pos))
+    grid = CellGrid(lo, hi, r, len(pos), reach=reach)
     grid.bin(pos)
     got = grid.pairs(pos)
     got = {(int(a), int(b)) for a, b in got}
