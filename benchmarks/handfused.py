@@ -17,7 +17,7 @@ def make_handfused(h, alpha, gravity):
     gx, gz = float(gravity[0]), float(gravity[1])
 
     @njit(parallel=True, fastmath=FASTMATH, error_model="numpy")
-    def fluid_pass(pos, vel, rho, p, mass, c, kind, drho, acc, start, order, cell, ncx, ncz):
+    def fluid_pass(pos, vel, rho, p, mass, c, kind, drho, acc, start, order, cell, ncx, ncz, reach):
         n = pos.shape[0]
         for i in prange(n):
             if kind[i] != 0:
@@ -29,12 +29,12 @@ def make_handfused(h, alpha, gravity):
             ci = cell[i]
             cz0 = ci // ncx
             cx0 = ci - cz0 * ncx
-            lo_x = max(cx0 - 1, 0)
-            hi_x = min(cx0 + 1, ncx - 1)
+            lo_x = max(cx0 - reach, 0)
+            hi_x = min(cx0 + reach, ncx - 1)
             sd = 0.0
             sx = 0.0
             sz = 0.0
-            for cz in range(max(cz0 - 1, 0), min(cz0 + 2, ncz)):
+            for cz in range(max(cz0 - reach, 0), min(cz0 + reach + 1, ncz)):
                 row = cz * ncx
                 for k in range(start[row + lo_x], start[row + hi_x + 1]):
                     j = order[k]
@@ -65,4 +65,4 @@ def make_handfused(h, alpha, gravity):
 
 def run_handfused(solver, fn):
     p, g = solver.particles, solver.grid
-    fn(p.pos, p.vel, p.rho, p.p, p.mass, p.c, p.kind, p.drho, p.acc, g.start, g.order, g.cell, g.ncx, g.ncz)
+    fn(p.pos, p.vel, p.rho, p.p, p.mass, p.c, p.kind, p.drho, p.acc, g.start, g.order, g.cell, g.ncx, g.ncz, g.reach)

@@ -7,6 +7,7 @@ from sphkit.hookspecs import hookimpl
 @hookimpl
 def sphkit_register(registry):
     from . import (
+        body_rigid_2d as br,
         boundary_dummy_adami2012 as bda,
         boundary_dynamic_crespo2007 as bdc,
         eos_linear_morris1997 as el,
@@ -44,3 +45,4 @@ def sphkit_register(registry):
     registry.add_integrator(iv.VerletKDK)
     registry.add_initial_pressure(ih.Hydrostatic)
     registry.add_initial_pressure(idb.DamBreakGreco)
+    registry.add_body(br.RigidBody2D)

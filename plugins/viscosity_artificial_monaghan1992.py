@@ -18,7 +18,9 @@ class MonaghanArtificial(Viscosity):
 
     name = "monaghan-artificial"
     reference = "Monaghan 1992; Cao et al. Eq. 11 (corrected, see NOTES.md) and Eq. 21"
-    alpha: float = Field(0.03, ge=0, le=10, description="artificial viscosity coefficient alpha [-]")
+    alpha: float | None = Field(0.03, ge=0, le=10, description="artificial viscosity coefficient alpha [-]")
+    nu: float | None = Field(None, ge=0, description="kinematic viscosity [m^2/s]: alpha = 8 nu / (h c0) (Eq. 21), "
+                                                     "c0 of the heavy phase; given instead of alpha")
     approaching_only: bool = Field(False, description="apply only to approaching pairs (classic Monaghan switch); "
                                                       "false reproduces the paper")
 
@@ -27,8 +29,15 @@ class MonaghanArtificial(Viscosity):
         """Eq. 21: alpha = 8 nu / (h c0)."""
         return 8.0 * nu / (h * c0)
 
-    def make(self, h):
-        ah, eps2 = self.alpha * h, (0.01 * h) ** 2
+    def alpha_for(self, h, c_ref):
+        if self.nu is None:
+            return float(self.alpha)
+        if c_ref is None:
+            raise ValueError("monaghan-artificial with nu needs the reference sound speed")
+        return self.alpha_from_nu(self.nu, h, c_ref)
+
+    def make(self, h, c_ref=None):
+        ah, eps2 = self.alpha_for(h, c_ref) * h, (0.01 * h) ** 2
         switched = self.approaching_only
 
         @jit
@@ -41,9 +50,9 @@ class MonaghanArtificial(Viscosity):
 
         return visc
 
-    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+    def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j, c_ref=None):
         vr = dvx * rx + dvz * rz
-        s = self.alpha * h * m_j * (c_i + c_j) / (rho_i + rho_j) * vr / (r2 + (0.01 * h) ** 2)
+        s = self.alpha_for(h, c_ref) * h * m_j * (c_i + c_j) / (rho_i + rho_j) * vr / (r2 + (0.01 * h) ** 2)
         if self.approaching_only:
             s = np.where(vr < 0, s, 0.0)
         return s * gwx, s * gwz

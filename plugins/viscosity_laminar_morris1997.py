@@ -16,7 +16,7 @@ class LaminarMorris(Viscosity):
     reference = "Morris, Fox & Zhu 1997, J Comput Phys 136, Eq. 8"
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s]")
 
-    def make(self, h):
+    def make(self, h, c_ref=None):
         nu, eps2 = self.nu, (0.01 * h) ** 2
 
         @jit

@@ -10,7 +10,7 @@ class NoViscosity(Viscosity):
     name = "none"
     reference = "-"
 
-    def make(self, h):
+    def make(self, h, c_ref=None):
         @jit
         def visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
             return 0.0, 0.0

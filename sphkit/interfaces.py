@@ -189,8 +189,9 @@ class Viscosity(Method):
     """A viscous (or artificial-viscous) pair acceleration."""
 
     @abstractmethod
-    def make(self, h: float):
-        """Jitted ``visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j) -> (ax, az)``
+    def make(self, h: float, c_ref: float | None = None):
+        """Jitted ``visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j) -> (ax, az)``;
+        ``c_ref`` is the reference sound speed of the wall (heaviest) phase.
         on particle i, with ``dv = v_i - v_j``, ``r = x_i - x_j``, ``gw = grad_i W_ij``."""
 
     @abstractmethod
@@ -244,19 +245,42 @@ class Integrator(Method):
 
 # --------------------------------------------------------------------------- body
 class Body(Method):
-    """A body made of particles, advanced in the same integrator stages as the fluid."""
+    """A body made of particles (kind BODY), advanced in the same integrator stages as the fluid.
+
+    The solver calls, in each rate evaluation: :meth:`update_particles` (pose -> particle positions,
+    velocities and accelerations), the boundary pass (body particles get pressure and density like
+    walls), the fluid pass, then a reaction pass giving the force on every body particle, and
+    :meth:`set_loads` with the summed force and torque, from which the body sets its own rates.
+    """
 
     @abstractmethod
     def make_particles(self, dx: float, layers: int) -> np.ndarray:
-        """Positions (n, dim) of the body's particles."""
+        """Positions (n, 2) of the body's particles at t = 0."""
+
+    @abstractmethod
+    def contains(self, pts: np.ndarray) -> np.ndarray:
+        """True for points inside the body (no fluid is made there)."""
+
+    @abstractmethod
+    def setup(self, gravity, positions: np.ndarray, first_id: int = 0) -> None:
+        """Allocate the state; ``positions`` are the body's particles at t = 0, whose ids are
+        ``first_id, first_id + 1, ...``."""
 
     @abstractmethod
     def fields(self):
-        """The body's own :class:`sphkit.fields.Field` list (pose and velocities)."""
+        """The body's own :class:`sphkit.fields.Field` list (pose before velocities)."""
 
     @abstractmethod
-    def update_particles(self, d, index) -> None:
-        """Set position, velocity and acceleration of the body's particles from its rigid motion."""
+    def update_particles(self, d, body_id: int) -> None:
+        """Set position, velocity and acceleration (``d.bacc``) of its particles from the rigid motion."""
+
+    @abstractmethod
+    def set_loads(self, force: np.ndarray, torque: float) -> None:
+        """Receive the fluid's force and torque (about G) and set the rates of its fields."""
+
+    @abstractmethod
+    def record(self) -> dict:
+        """The body's state for its time series (centre, velocity, angle, angular velocity, loads)."""
 
 
 # --------------------------------------------------------------------------- initial pressure

@@ -12,7 +12,7 @@ KIND_NAMES = {FLUID: "fluid", WALL: "wall", BODY: "body"}
 #: The arrays handed to every compiled pass (a numba-friendly namedtuple).
 ParticleData = namedtuple(
     "ParticleData",
-    ["pos", "vel", "acc", "rho", "drho", "p", "mass", "c", "kind", "phase", "bacc", "body", "tmp"],
+    ["pos", "vel", "acc", "rho", "drho", "p", "mass", "c", "kind", "phase", "bacc", "body", "tmp", "ids"],
 )
 
 _FLOAT_VEC = ("pos", "vel", "acc", "bacc")

@@ -1,15 +1,56 @@
-"""Run a scene end to end: build, step with progress, write VTU/PVD, probe CSV and a summary."""
+"""Run a scene end to end: build, step with progress, write VTU/PVD, probe CSV, checkpoints
+and a summary; resume from a checkpoint; stop cleanly on SIGINT/SIGTERM."""
 
 from __future__ import annotations
 
+import io
 import json
+import os
+import signal
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+CHECKPOINT = "checkpoint.npz"
 
-def run_scene(scene, progress: bool = True, threads: int | None = None, png: bool | None = None) -> dict:
+
+def write_checkpoint(path: Path, solver, extra: dict):
+    """Atomically write the solver's state (temporary file, then rename)."""
+    state = solver.save_state()
+    arrays = {f"p_{k}": v for k, v in state.pop("particles").items()}
+    meta = json.dumps({**state, **extra}, default=_json_default)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".checkpoint.", suffix=".tmp")
+    with os.fdopen(fd, "wb") as f:
+        np.savez(f, meta=np.array(meta), **arrays)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def read_checkpoint(path: Path) -> dict:
+    if not path.exists():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        meta["particles"] = {k[2:]: z[k] for k in z.files if k.startswith("p_")}
+    return meta
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o))
+
+
+def run_scene(scene, progress: bool = True, threads: int | None = None, png: bool | None = None,
+              resume: bool = False) -> dict:
     from .output import VTUSeries, atomic_write_text, snapshot_png
     from .probes import ProbeSet
     from .solver import SimulationError
@@ -24,25 +65,64 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     solver = scene.build()
     t_build = time.perf_counter() - t_build
     p = solver.particles
+    series = VTUSeries(out) if scene.output.vtu else None
+    probes = ProbeSet(scene.probe_specs(), solver) if scene.probes else None
+    every, pevery = scene.output.every, scene.output.probe_every
+    sched = {"next_out": 0.0, "next_probe": 0.0}
+    ckpt_path = out / CHECKPOINT
+    body_rows = []
+    if resume:
+        st = read_checkpoint(ckpt_path)
+        solver.load_state(st)
+        sched.update(st["schedule"])
+        if series is not None:
+            series.entries = [tuple(e) for e in st["series"]]
+        if probes is not None:
+            probes.rows = st["probe_rows"]
+        body_rows[:] = st.get("body_rows", [])
+        print(f"resumed from {ckpt_path} at step {solver.step_count}, t = {solver.time:.6g} s")
+    else:
+        atomic_write_text(out / "scene.json", scene.model_dump_json(indent=1))
     nsteps = solver.n_steps(scene.end_time)
     print(f"{scene.name}: {p.n} particles ({p.count(kind=0)} fluid), dt = {solver.dt:.4g} s, {nsteps} steps "
           f"-> {p.n * nsteps:.3g} particle-steps ({solver.scheme.integrator.evaluations_per_step} evaluations/step); "
           f"scheme {solver.scheme}")
-    (out / "scene.json").write_text(scene.model_dump_json(indent=1))
-    series = VTUSeries(out) if scene.output.vtu else None
-    probes = ProbeSet(scene.probe_specs(), solver) if scene.probes else None
-    next_out = [0.0]
-    next_probe = [0.0]
-    every, pevery = scene.output.every, scene.output.probe_every
+
+    def extra():
+        return {"schedule": dict(sched), "series": series.entries if series else [],
+                "probe_rows": probes.rows if probes else [], "body_rows": body_rows}
+
+    def write_bodies():
+        if solver.bodies and body_rows:
+            cols = ["time", "body"] + list(solver.bodies[0].record())
+            lines = [",".join(cols)] + [",".join(f"{v:.10g}" for v in r) for r in body_rows]
+            atomic_write_text(out / "bodies.csv", "\n".join(lines) + "\n")
+
+    def checkpoint():
+        t0 = time.perf_counter()
+        write_checkpoint(ckpt_path, solver, extra())
+        solver.timers["output"] += time.perf_counter() - t0
+        last_ckpt[0] = time.perf_counter()
+
+    last_ckpt = [time.perf_counter()]
+    kevery, kmin = scene.output.checkpoint_every, scene.output.checkpoint_minutes
 
     def callback(s, force=False):
         eps = 1e-9 * s.dt
-        if series is not None and (force or s.time + eps >= next_out[0]):
+        if series is not None and (force or s.time + eps >= sched["next_out"]):
             series.write(s.time, s.particles)
-            next_out[0] += every
-        if probes is not None and (force or pevery is None or s.time + eps >= next_probe[0]):
-            probes.sample(s)
-            next_probe[0] += pevery or 0.0
+            sched["next_out"] += every
+        if (probes is not None or s.bodies) and (force or pevery is None or s.time + eps >= sched["next_probe"]):
+            if probes is not None:
+                probes.sample(s)
+            for k, b in enumerate(s.bodies):
+                body_rows.append([s.time, k] + [float(v) for v in b.record().values()])
+            sched["next_probe"] += pevery or 0.0
+        if (kevery and s.step_count % kevery == 0) or (kmin and time.perf_counter() - last_ckpt[0] > 60 * kmin):
+            if probes is not None:
+                probes.write_csv(out / "probes.csv")
+            write_bodies()
+            checkpoint()
 
     bar = None
     if progress:
@@ -50,7 +130,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
 
         bar = tqdm(total=nsteps, unit="step", dynamic_ncols=True, mininterval=1.0)
     t_run = time.perf_counter()
-    last = [t_run, 0]
+    last = [t_run, solver.step_count]
 
     def tick(s):
         if bar is None:
@@ -62,33 +142,54 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
             bar.set_postfix_str(f"t={s.time:.4f}s {rate / 1e6:.2f}M pst/s")
             last[0], last[1] = now, s.step_count
 
+    received = []
+
+    def on_signal(signum, frame):
+        received.append(signum)
+        solver.stop_requested = True
+
+    old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     ok, error = True, None
-    callback(solver, force=True)
+    steps0 = solver.step_count
+    if not resume:
+        callback(solver, force=True)
     try:
         solver.run(scene.end_time, callback=callback, progress=tick)
     except SimulationError as e:
         ok, error = False, str(e)
         print(f"\nstopped: {e}")
-    except KeyboardInterrupt:
-        ok, error = False, "interrupted"
-        print("\ninterrupted: writing what was done")
+        if series is not None:
+            print(f"last state written to {series.write(solver.time, solver.particles)}")
     finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
         if bar is not None:
             bar.close()
         wall = time.perf_counter() - t_run
-        if series is not None and (not series.entries or series.entries[-1][0] < solver.time):
+        if ok and series is not None and (not series.entries or series.entries[-1][0] < solver.time):
             series.write(solver.time, solver.particles)
         if probes is not None:
             probes.write_csv(out / "probes.csv")
+        write_bodies()
+        if ok:
+            checkpoint()  # the state reached: a finished run or one stopped by a signal
+    if received:
+        ok, error = False, f"stopped by signal {signal.Signals(received[0]).name} at step {solver.step_count}; " \
+                           f"continue with: sphkit run --resume {out}"
+        print(error)
     stats = solver.stats(wall)
+    stats["steps_this_run"] = solver.step_count - steps0
+    stats["particle_steps_per_s"] = p.n * stats["steps_this_run"] / wall if wall > 0 else float("nan")
     stats.update(scene=scene.name, build_s=t_build, threads=_threads(), ok=ok, error=error,
-                 pvd=str(series.pvd_path) if series else None)
+                 signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
+                 warnings=[w[1] for w in solver.warnings[:20]])
     if png if png is not None else scene.output.png:
         try:
-            stats["png"] = str(snapshot_png(solver.particles, out / "snapshot.png", title=f"{scene.name} t={solver.time:.3f}s"))
+            stats["png"] = str(snapshot_png(solver.particles, out / "snapshot.png",
+                                            title=f"{scene.name} t={solver.time:.3f}s"))
         except Exception as e:  # no off-screen OpenGL: say so, keep the run
             stats["png_error"] = f"{type(e).__name__}: {e}"
-    atomic_write_text(out / "summary.json", json.dumps(stats, indent=1))
+    atomic_write_text(out / "summary.json", json.dumps(stats, indent=1, default=_json_default))
     return stats
 
 

@@ -12,9 +12,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationInfo, field_validator, model_validator
 
-from .particles import FLUID, WALL, Particles
+from .particles import BODY, FLUID, WALL, Particles
 
 SIDES = ("left", "right", "bottom", "top")
 Vec2 = tuple[float, float]
@@ -107,6 +107,38 @@ class Output(_Model):
                                                               "(default: every step)")
     vtu: bool = True
     png: bool = Field(False, description="also write a PNG snapshot (pyvista, off-screen) at the end")
+    checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: by time only)")
+    checkpoint_minutes: float = Field(10.0, ge=0, description="wall-clock minutes between checkpoints (0: never)")
+
+
+Action = Literal["stop", "warn", "off"]
+
+
+class Checks(_Model):
+    """Health checks every ``every`` steps; each ``stop`` (default), ``warn`` or ``off``."""
+
+    every: int = Field(10, ge=1, description="steps between health checks")
+    nonfinite: Action = "stop"
+    outside: Action = "stop"
+    density: Action = "stop"
+    density_bounds: tuple[float, float] = Field((0.8, 1.25), description="allowed rho/rho0 of each phase "
+                                                "(weakly compressible: |drho/rho| ~ Ma^2 ~ 1%)")
+    mach: Action = "warn"
+    mach_max: float = Field(0.3, gt=0, description="largest |v|/c0 (weakly-compressible limit)")
+    courant: Action = "stop"
+    courant_max: float = Field(0.5, gt=0, le=2.0, description="largest dt (c_max + |v|_max) / h")
+
+    @model_validator(mode="after")
+    def _bounds(self):
+        lo, hi = self.density_bounds
+        if not (0 < lo < 1 < hi):
+            raise ValueError(f"density_bounds {self.density_bounds}: need 0 < low < 1 < high")
+        return self
+
+    def for_solver(self) -> dict:
+        return {"nonfinite": (self.nonfinite, None), "outside": (self.outside, None),
+                "density": (self.density, tuple(self.density_bounds)), "mach": (self.mach, self.mach_max),
+                "courant": (self.courant, self.courant_max)}
 
 
 class SchemeSpec(_Model):
@@ -144,6 +176,15 @@ class Scene(_Model):
     sort_every: int = Field(50, ge=0)
     probes: list[Probe] = Field(default_factory=list)
     output: Output = Field(default_factory=Output)
+    checks: Checks = Field(default_factory=Checks)
+    bodies: list[dict] = Field(default_factory=list, description="bodies: [{name = 'rigid-2d', ...}]")
+
+    _bodies: list = PrivateAttr(default_factory=list)
+
+    @field_validator("bodies")
+    @classmethod
+    def _check_bodies(cls, v):
+        return [_method_spec("body", b) for b in v]
 
     @field_validator("initial_pressure")
     @classmethod
@@ -188,6 +229,14 @@ class Scene(_Model):
         ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
         if self.dx > ext / 4:
             raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")
+        if self.dt is not None and self.checks.courant == "stop":
+            eos = self.make_eos()
+            h = self.scheme.kernel.get("h_over_dx", 1.33) * self.dx
+            c = max(e.c0 for e in eos)
+            if self.dt * c / h > self.checks.courant_max:
+                raise ValueError(f"dt = {self.dt:g} s is above the CFL bound: dt c_max / h = {self.dt * c / h:.3g} > "
+                                 f"checks.courant_max = {self.checks.courant_max} (c_max = {c:.4g} m/s, h = {h:.4g} m); "
+                                 f"lower dt, or set checks.courant = 'warn' to run anyway")
         return self
 
     # ------------------------------------------------------------------ helpers
@@ -245,6 +294,9 @@ class Scene(_Model):
             if b.fill:
                 phase[phase < 0] = used.index(b.phase)
         keep = phase >= 0
+        bodies = self.make_bodies()
+        for b in bodies:
+            keep &= ~b.contains(pts)
         fpos, fphase = pts[keep], phase[keep]
         rho0 = np.array([e.rho0 for e in eos])
         surface = [float(fpos[fphase == k, 1].max() + dx / 2) if np.any(fphase == k) else d.max[1]
@@ -272,7 +324,24 @@ class Scene(_Model):
                  rho=np.full(len(wpts), we.rho0), mass=np.full(len(wpts), we.rho0 * vol),
                  p=np.full(len(wpts), float(we.pressure_np(we.rho0)))),
         ]
+        first = len(fpos) + len(wpts)
+        self._bodies = []
+        for k, b in enumerate(bodies):
+            bp = b.make_particles(dx, layers)
+            if len(bp) == 0:
+                raise ValueError(f"bodies[{k}]: makes no particles at dx = {dx}")
+            b.setup(self.gravity, bp, first_id=first)
+            first += len(bp)
+            blocks.append(dict(pos=bp, kind=np.full(len(bp), BODY), phase=np.full(len(bp), wall_phase),
+                               rho=np.full(len(bp), we.rho0), mass=np.full(len(bp), we.rho0 * vol),
+                               body=np.full(len(bp), k), p=np.full(len(bp), float(we.pressure_np(we.rho0)))))
+            self._bodies.append(b)
         return Particles.from_blocks(blocks, self.dim), (lo, hi)
+
+    def make_bodies(self):
+        from .plugins import get_registry
+
+        return [get_registry().create("body", dict(b)) for b in self.bodies]
 
     def wall_phase_index(self, eos):
         used = self.used_phases
@@ -286,9 +355,16 @@ class Scene(_Model):
         eos = self.make_eos()
         particles, (lo, hi) = self.make_particles(scheme.boundary.layers, eos)
         margin = scheme.kernel.support * scheme.kernel.h_over_dx * self.dx
-        box = (np.array(lo) - margin, np.array(hi) + margin)
+        lo = np.minimum(lo, particles.pos.min(axis=0)) - margin
+        hi = np.maximum(hi, particles.pos.max(axis=0)) + margin
+        size = np.array(self.domain.max) - np.array(self.domain.min)
+        # an open side leaves room for the fluid (a splash, a rising body) of one domain size
+        lo -= size * np.array(["left" not in self.walls.sides, "bottom" not in self.walls.sides])
+        hi += size * np.array(["right" not in self.walls.sides, "top" not in self.walls.sides])
+        box = (lo, hi)
         solver = scheme.build(particles, eos, self.dx, gravity=self.gravity, wall_phase=self.wall_phase_index(eos),
-                              box=box, dt=self.dt, cfl=self.cfl, sort_every=self.sort_every)
+                              box=box, dt=self.dt, cfl=self.cfl, sort_every=self.sort_every,
+                              check_every=self.checks.every, checks=self.checks.for_solver(), bodies=self._bodies)
         return solver
 
     def probe_specs(self):

@@ -40,6 +40,7 @@ class CompiledScheme:
     fluid_pass: object
     filter_pass: object
     filter_copy: object
+    body_pass: object
 
 
 class Scheme:
@@ -83,7 +84,7 @@ class Scheme:
             raise NotImplementedError("the compiled pair loops are 2D for now (dim = 2)")
         w, dwdr = self.kernel.make(h, dim)
         continuity, momentum = self.formulation.make()
-        visc = self.viscosity.make(h)
+        visc = self.viscosity.make(h, phases[wall_phase].c0)
         p_of = make_phase_select([e.make()[0] for e in phases])
         gx, gz = float(gravity[0]), float(gravity[1])
 
@@ -114,6 +115,17 @@ class Scheme:
             d.acc[i, 1] = s2 + gz
 
         @jit
+        def reaction_pair(i, j, rx, rz, r, d):
+            # body particle i, fluid j: the very pair term the fluid pass gives j, reversed
+            _, ax, az = fluid_pair(j, i, -rx, -rz, r, d)
+            return -d.mass[j] * ax, -d.mass[j] * az, 0.0
+
+        @jit
+        def reaction_finalize(i, s0, s1, s2, d):
+            d.acc[i, 0] = s0  # body particles store the fluid's force on them in acc
+            d.acc[i, 1] = s1
+
+        @jit
         def copy_tmp(i, d):
             d.rho[i] = d.tmp[i]
 
@@ -129,11 +141,13 @@ class Scheme:
             filter_pass=make_interaction(fpair, ffin, fluid, fluid | (solid if self.filter.includes_walls else 0),
                                          include_self=True),
             filter_copy=make_particle_pass(copy_tmp, fluid),
+            body_pass=make_interaction(reaction_pair, reaction_finalize, kind_mask(BODY), fluid),
         )
 
     # ------------------------------------------------------------------ build
     def build(self, particles, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None,
-              box=None, dt: float | None = None, cfl: float = 0.1, sort_every: int = 50, bodies=()):
+              box=None, dt: float | None = None, cfl: float = 0.1, sort_every: int = 50, bodies=(),
+              check_every: int = 10, checks=None):
         """A :class:`~sphkit.solver.Solver` for ``particles`` with one EOS per phase index.
 
         ``box`` = (lo, hi) bounds the neighbour grid (default: the particles' bounding box
@@ -159,4 +173,4 @@ class Scheme:
             dt_cfl = min(dt_cfl, 0.25 * np.sqrt(h / g))
         return Solver(self, compiled, particles, phases, dx=dx, h=h, gravity=gravity,
                       dt=dt if dt is not None else dt_cfl, dt_cfl=dt_cfl, box=box, sort_every=sort_every,
-                      wall_phase=wall_phase, bodies=bodies)
+                      wall_phase=wall_phase, bodies=bodies, check_every=check_every, checks=checks)

@@ -12,7 +12,7 @@ from .jit import jit
 from .neighbors import CellGrid
 from .particles import FLUID
 
-PHASES = ("neighbours", "eos", "walls", "rates", "integration", "filter", "output")
+PHASES = ("neighbours", "eos", "walls", "rates", "bodies", "integration", "filter", "output")
 
 
 class SimulationError(RuntimeError):
@@ -21,32 +21,80 @@ class SimulationError(RuntimeError):
 
 _chk = {}
 
+#: the health checks, their default action and bound (a scene's ``checks`` overrides them)
+CHECKS = {
+    "nonfinite": ("stop", None),             # NaN or inf in position, velocity or density
+    "outside": ("stop", None),               # a particle left the neighbour-grid box
+    "density": ("stop", (0.8, 1.25)),         # rho / rho0 of its phase outside these bounds
+    "mach": ("warn", 0.3),                   # max |v| / c0 of a fluid particle's phase
+    "courant": ("stop", 0.5),                # dt (c_max + |v|_max) / h
+}
+
 
 def _check_kernel():
     if not _chk:
         @jit
-        def first_bad(pos, vel, rho, lo0, lo1, hi0, hi1):
-            # -1 if all fine; else index*4 + code (1 non-finite, 2 outside the box, 3 density <= 0)
-            for i in range(pos.shape[0]):
-                ok = np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1]) and np.isfinite(vel[i, 0]) \
-                    and np.isfinite(vel[i, 1]) and np.isfinite(rho[i])
-                if not ok:
-                    return i * 4 + 1
-                if pos[i, 0] < lo0 or pos[i, 0] > hi0 or pos[i, 1] < lo1 or pos[i, 1] > hi1:
-                    return i * 4 + 2
-                if rho[i] <= 0.0:
-                    return i * 4 + 3
-            return -1
+        def scan(pos, vel, rho, kind, phase, rho0, c0, lo0, lo1, hi0, hi1):
+            # returns (first non-finite, first outside, index of min rho/rho0, index of max rho/rho0,
+            #          index of max Mach, max speed); -1 where none
+            n = pos.shape[0]
+            bad = -1
+            out = -1
+            imin = -1
+            imax = -1
+            imach = -1
+            rmin = np.inf
+            rmax = -np.inf
+            mmax = -1.0
+            vmax = 0.0
+            for i in range(n):
+                if not (np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1]) and np.isfinite(vel[i, 0])
+                        and np.isfinite(vel[i, 1]) and np.isfinite(rho[i])):
+                    if bad < 0:
+                        bad = i
+                    continue
+                if out < 0 and (pos[i, 0] < lo0 or pos[i, 0] > hi0 or pos[i, 1] < lo1 or pos[i, 1] > hi1):
+                    out = i
+                if kind[i] != 0:
+                    continue
+                r = rho[i] / rho0[phase[i]]
+                if r < rmin:
+                    rmin = r
+                    imin = i
+                if r > rmax:
+                    rmax = r
+                    imax = i
+                v = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+                if v > vmax:
+                    vmax = v
+                m = v / c0[phase[i]]
+                if m > mmax:
+                    mmax = m
+                    imach = i
+            return bad, out, imin, imax, imach, vmax
 
-        _chk["bad"] = first_bad
-    return _chk["bad"]
+        _chk["scan"] = scan
+    return _chk["scan"]
+
+
+@jit
+def _body_loads(pos, force, body, gx, gz, out):
+    """Force and torque about G of each body: sums over its particles of the stored forces."""
+    out[:] = 0.0
+    for i in range(pos.shape[0]):
+        k = body[i]
+        if k < 0:
+            continue
+        out[k, 0] += force[i, 0]
+        out[k, 1] += force[i, 1]
+        out[k, 2] += (pos[i, 0] - gx[k]) * force[i, 1] - (pos[i, 1] - gz[k]) * force[i, 0]
 
 
 class Solver:
     """Owns the particles, the neighbour grid and the compiled passes of one scheme."""
 
     def __init__(self, scheme, compiled, particles, phases, dx, h, gravity, dt, dt_cfl, box=None,
-                 sort_every=50, wall_phase=0, bodies=(), check_every=100):
+                 sort_every=50, wall_phase=0, bodies=(), check_every=10, checks=None):
         self.scheme, self.c = scheme, compiled
         self.particles = particles
         self.phases = phases
@@ -56,6 +104,15 @@ class Solver:
         self.bodies = list(bodies)
         self.sort_every = int(sort_every)
         self.check_every = int(check_every)
+        self.checks = {k: (a, b) for k, (a, b) in CHECKS.items()}
+        for k, v in (checks or {}).items():
+            if k not in CHECKS:
+                raise ValueError(f"checks: unknown check {k!r}; allowed: {', '.join(CHECKS)}")
+            self.checks[k] = v
+        self.warnings = []
+        self.stop_requested = False
+        self._rho0 = np.array([e.rho0 for e in phases])
+        self._c0 = np.array([e.c0 for e in phases])
         radius = scheme.kernel.support * self.h
         if box is None:
             lo = particles.pos.min(axis=0) - radius
@@ -72,6 +129,7 @@ class Solver:
         ]
         for b in self.bodies:
             self.fields.extend(b.fields())
+        self._loads = np.zeros((max(len(self.bodies), 1), 3))
         self.time = 0.0
         self.step_count = 0
         self.evaluations = 0
@@ -85,6 +143,8 @@ class Solver:
         t0 = time.perf_counter()
         p = self.particles
         d = p.data()
+        for k, b in enumerate(self.bodies):
+            b.update_particles(d, k)
         self.grid.bin(p.pos)
         g = self.grid.data()
         t1 = time.perf_counter()
@@ -94,6 +154,13 @@ class Solver:
         t3 = time.perf_counter()
         self.c.fluid_pass(d, g)
         t4 = time.perf_counter()
+        if self.bodies:
+            self.c.body_pass(d, g)
+            _body_loads(d.pos, d.acc, d.body, np.array([b.record()["x"] for b in self.bodies]),
+                        np.array([b.record()["z"] for b in self.bodies]), self._loads)
+            for k, b in enumerate(self.bodies):
+                b.set_loads(self._loads[k, :2], self._loads[k, 2])
+            self.timers["bodies"] += time.perf_counter() - t4
         tm = self.timers
         tm["neighbours"] += t1 - t0
         tm["eos"] += t2 - t1
@@ -122,7 +189,11 @@ class Solver:
         t0 = time.perf_counter()
         ev0 = dict(self.timers)
         self.scheme.integrator.step(self.fields, self.evaluate, self.dt)
-        spent_in_eval = sum(self.timers[k] - ev0.get(k, 0.0) for k in ("neighbours", "eos", "walls", "rates"))
+        if self.bodies:
+            d = self.particles.data()
+            for k, b in enumerate(self.bodies):
+                b.update_particles(d, k)
+        spent_in_eval = sum(self.timers[k] - ev0.get(k, 0.0) for k in ("neighbours", "eos", "walls", "rates", "bodies"))
         self.timers["integration"] += time.perf_counter() - t0 - spent_in_eval
         self.step_count += 1
         self.time = self.step_count * self.dt
@@ -133,24 +204,80 @@ class Solver:
             self.check()
 
     def check(self):
-        """Health check: finite values, particles inside the grid box, positive density."""
+        """Health checks (a compiled scan): see :data:`CHECKS`. A failing check with action
+        ``stop`` raises :class:`SimulationError`; ``warn`` records and prints it once."""
         p = self.particles
         lo, hi = self.box
-        code = _check_kernel()(p.pos, p.vel, p.rho, lo[0], lo[1], hi[0], hi[1])
-        if code >= 0:
-            i, what = divmod(code, 4)
-            msg = {1: "non-finite position, velocity or density", 2: "particle left the domain",
-                   3: "density <= 0"}[what]
-            raise SimulationError(
-                f"health check failed at step {self.step_count}, t = {self.time:.6g} s: {msg} "
-                f"(particle id {int(p.ids[i])}, kind {int(p.kind[i])}, phase {int(p.phase[i])}, "
-                f"pos {p.pos[i].tolist()}, vel {p.vel[i].tolist()}, rho {float(p.rho[i]):.6g})")
+        bad, out, imin, imax, imach, vmax = _check_kernel()(p.pos, p.vel, p.rho, p.kind, p.phase, self._rho0,
+                                                            self._c0, lo[0], lo[1], hi[0], hi[1])
+        found = []
+        if bad >= 0:
+            found.append(("nonfinite", "non-finite position, velocity or density", bad))
+        if out >= 0:
+            found.append(("outside", f"particle left the domain box {lo.tolist()}-{hi.tolist()}", out))
+        dlo, dhi = self.checks["density"][1]
+        if imin >= 0 and p.rho[imin] / self._rho0[p.phase[imin]] < dlo:
+            found.append(("density", f"rho/rho0 = {p.rho[imin] / self._rho0[p.phase[imin]]:.4g} below {dlo}", imin))
+        if imax >= 0 and p.rho[imax] / self._rho0[p.phase[imax]] > dhi:
+            found.append(("density", f"rho/rho0 = {p.rho[imax] / self._rho0[p.phase[imax]]:.4g} above {dhi}", imax))
+        if imach >= 0:
+            ma = np.hypot(*p.vel[imach]) / self._c0[p.phase[imach]]
+            if ma > self.checks["mach"][1]:
+                found.append(("mach", f"Mach number {ma:.3g} above {self.checks['mach'][1]} "
+                                      "(weakly-compressible limit; raise the sound speed)", imach))
+        if bad < 0:
+            courant = self.dt * (float(self._c0.max()) + vmax) / self.h
+            if courant > self.checks["courant"][1]:
+                found.append(("courant", f"dt = {self.dt:.4g} s above the CFL bound: dt (c_max + |v|_max) / h = "
+                                         f"{courant:.3g} > {self.checks['courant'][1]}", int(np.argmax(
+                                             np.hypot(p.vel[:, 0], p.vel[:, 1])))))
+        for name, msg, i in found:
+            action = self.checks[name][0]
+            if action == "off":
+                continue
+            text = (f"health check '{name}' failed at step {self.step_count}, t = {self.time:.6g} s: {msg} "
+                    f"(particle id {int(p.ids[i])}, kind {int(p.kind[i])}, phase {int(p.phase[i])}, "
+                    f"pos {np.round(p.pos[i], 6).tolist()}, vel {np.round(p.vel[i], 6).tolist()}, "
+                    f"rho {float(p.rho[i]):.6g})")
+            if action == "stop":
+                raise SimulationError(text)
+            if name not in {w[0] for w in self.warnings}:
+                print("warning: " + text)
+            self.warnings.append((name, text))
+
+    # ------------------------------------------------------------------ restart
+    def save_state(self) -> dict:
+        """Everything needed to continue this run exactly (arrays and method states)."""
+        return {
+            "particles": self.particles.state(),
+            "time": self.time,
+            "step_count": self.step_count,
+            "evaluations": self.evaluations,
+            "methods": {r: getattr(self.scheme, r).save_state() for r in
+                        ("kernel", "formulation", "viscosity", "boundary", "filter", "integrator")},
+            "bodies": [b.save_state() for b in self.bodies],
+        }
+
+    def load_state(self, state: dict):
+        if state["particles"]["pos"].shape != self.particles.pos.shape:
+            raise ValueError("checkpoint does not match this scene: particle count differs "
+                             f"({state['particles']['pos'].shape[0]} vs {self.particles.n})")
+        self.particles.load(state["particles"])
+        self.time = float(state["time"])
+        self.step_count = int(state["step_count"])
+        self.evaluations = int(state.get("evaluations", 0))
+        for r, st in state.get("methods", {}).items():
+            getattr(self.scheme, r).load_state(st)
+        for b, st in zip(self.bodies, state.get("bodies", [])):
+            b.load_state(st)
 
     # ------------------------------------------------------------------ loop
     def run(self, end_time: float, callback=None, progress=None):
         """Step until ``end_time``; ``callback(solver)`` after each step (output, probes)."""
         nsteps = int(np.ceil((end_time - self.time) / self.dt - 1e-9))
         for _ in range(max(nsteps, 0)):
+            if self.stop_requested:  # SIGINT/SIGTERM: stop between steps
+                break
             self.step()
             if callback is not None:
                 t0 = time.perf_counter()

@@ -108,3 +108,36 @@ def test_greco_initial_pressure_boundary_values():
     np.testing.assert_allclose(front, 0.0, atol=2e-3)  # zero on the front face (series truncation)
     np.testing.assert_allclose(far, 1.0 - z / 0.6, atol=1e-6)  # hydrostatic far back
     np.testing.assert_allclose(ip.heavy_np(np.array([0.5]), np.array([0.6])), 0.0, atol=1e-9)  # zero on top
+
+
+MORE = [
+    ("checks", {"density_bounds": [1.2, 2.0]}, "density_bounds"),
+    ("checks", {"mach": "maybe"}, "checks.mach"),
+    ("output", {"every": -1.0}, "output.every"),
+    ("sort_every", -1, "sort_every"),
+    ("blocks", [], "blocks"),
+    ("scheme", {"integrator": "euler"}, "scheme.integrator"),
+    ("scheme", {"kernel": {"name": "wendland-c2", "h_over_dx": 0.1}}, "scheme.kernel"),
+    ("scheme", {"boundary": {"name": "dummy-adami", "layers": 0}}, "scheme.boundary"),
+]
+
+
+@pytest.mark.parametrize("path,value,needle", MORE, ids=[c[0] + ":" + c[2] for c in MORE])
+def test_more_bad_scenes(path, value, needle):
+    test_bad_scene_names_the_field(path, value, needle)
+
+
+def test_cli_prints_field_errors_without_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    import yaml
+
+    d = copy.deepcopy(BASE)
+    d["dx"] = -1
+    d["scheme"] = {"kernel": "gausian"}
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, "-m", "sphkit.cli", "run", str(f)], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "dx:" in r.stderr and "scheme.kernel:" in r.stderr and "Traceback" not in r.stderr

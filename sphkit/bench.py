@@ -1,0 +1,162 @@
+"""``sphkit bench``: throughput of the standard scenes, where the time goes, and the composed
+scheme against a hand-fused kernel of the same scheme. Measures and prints; asserts nothing."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+H_W = 0.6
+
+
+def _count_pairs():
+    from .jit import pjit
+    from numba import prange
+
+    @pjit
+    def count(pos, kind, g):
+        n = pos.shape[0]
+        out = np.zeros(n, np.int64)
+        for i in prange(n):
+            if kind[i] != 0:
+                continue
+            ci = g.cell[i]
+            cz0 = ci // g.ncx
+            cx0 = ci - cz0 * g.ncx
+            lo_x = max(cx0 - g.reach, 0)
+            hi_x = min(cx0 + g.reach, g.ncx - 1)
+            c = 0
+            for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
+                row = cz * g.ncx
+                for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
+                    j = g.order[k]
+                    rx = pos[i, 0] - pos[j, 0]
+                    rz = pos[i, 1] - pos[j, 1]
+                    r2 = rx * rx + rz * rz
+                    if j != i and r2 < g.r2max:
+                        c += 1
+            out[i] = c
+        return out
+
+    return count
+
+
+def cases(quick=False):
+    """(label, scene name, overrides) of the standard benchmark scenes."""
+    if quick:
+        return [("dam-break multi h_w/dx=20", "dam-break", {"dx": H_W / 20}),
+                ("dam-break single h_w/dx=20", "dam-break-single", {"dx": H_W / 20})]
+    out = [("dam-break multi h_w/dx=60", "dam-break", {"dx": H_W / 60}),
+           ("dam-break multi h_w/dx=120", "dam-break", {"dx": H_W / 120}),
+           ("dam-break single h_w/dx=120", "dam-break-single", {"dx": H_W / 120}),
+           ("sinking box multi l/50", "sinking-box", {"dx": 1.0 / 50}),
+           ("single-phase Wendland C2 h=1.4dx verlet ~80k", "dam-break-single",
+            {"dx": H_W / 190, "scheme.kernel": {"name": "wendland-c2", "h_over_dx": 1.4},
+             "scheme.integrator": "verlet", "scheme.filter": "none"})]
+    for res in (40, 80, 160, 320):  # scaling: ~5k to ~1M particles
+        out.append((f"scaling single h_w/dx={res}", "dam-break-single", {"dx": H_W / res}))
+    return out
+
+
+def run_case(label, name, over, steps, warmup, handfused=False):
+    from .scene import load_scene
+
+    t0 = time.perf_counter()
+    scene = load_scene(name, over)
+    solver = scene.build()
+    build = time.perf_counter() - t0
+    p = solver.particles
+    for _ in range(warmup):
+        solver.step()
+    solver.timers.clear()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        solver.step()
+    wall = time.perf_counter() - t0
+    solver.grid.bin(p.pos)
+    nb = _count_pairs()(p.pos, p.kind, solver.grid.data())
+    pairs = int(nb.sum())
+    evals = solver.scheme.integrator.evaluations_per_step
+    row = {
+        "case": label, "particles": p.n, "fluid": int((p.kind == 0).sum()), "steps": steps, "wall_s": wall,
+        "particle_steps_per_s": p.n * steps / wall, "evaluations_per_step": evals,
+        "neighbours_per_particle": pairs / max(1, int((p.kind == 0).sum())),
+        "pair_interactions_per_s": pairs * evals * steps / wall,
+        "ms_per_step": {k: 1e3 * v / steps for k, v in solver.timers.items()},
+        "build_s": build, "dt": solver.dt,
+    }
+    if handfused:
+        row.update(_handfused_ratio(solver))
+    return row
+
+
+def _handfused_ratio(solver, reps=20):
+    """The composed fluid pass against one hand-written kernel of the same formulas."""
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root))
+    try:
+        from benchmarks.handfused import make_handfused, run_handfused
+    except ImportError:
+        return {"handfused": "benchmarks/handfused.py not found (run from a source checkout)"}
+    finally:
+        sys.path.pop(0)
+    visc = solver.scheme.viscosity
+    fn = make_handfused(solver.h, visc.alpha_for(solver.h, solver.phases[solver.wall_phase].c0), solver.gravity)
+    p = solver.particles
+    d = p.data()
+    solver.grid.bin(p.pos)
+    g = solver.grid.data()
+    solver.c.eos_pass(d)
+    solver.c.wall_pass(d, g)
+    solver.c.fluid_pass(d, g)
+    a = p.acc.copy()
+    run_handfused(solver, fn)
+    diff = float(np.abs(p.acc - a).max() / max(np.abs(a).max(), 1e-300))
+    t = {}
+    for name, f in (("composed", lambda: solver.c.fluid_pass(d, g)), ("hand", lambda: run_handfused(solver, fn))):
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(reps):
+                f()
+            best = min(best, (time.perf_counter() - t0) / reps)
+        t[name] = best
+    return {"fluid_pass_ms_composed": 1e3 * t["composed"], "fluid_pass_ms_handfused": 1e3 * t["hand"],
+            "composed_over_handfused": t["composed"] / t["hand"], "handfused_max_rel_diff": diff}
+
+
+def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None):
+    import numba
+
+    steps = steps or (20 if quick else 200)
+    warmup = warmup if warmup is not None else (3 if quick else 20)
+    rows = []
+    for label, name, over in cases(quick):
+        if only and only not in label:
+            continue
+        n_est = None
+        print(f"-- {label}", flush=True)
+        row = run_case(label, name, over, steps, warmup, handfused="multi" in label)
+        rows.append(row)
+        print(f"   {row['particles']:>8d} particles  {row['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  "
+              f"{row['pair_interactions_per_s'] / 1e6:7.1f} M pairs/s  {row['neighbours_per_particle']:.1f} nb  "
+              f"build {row['build_s']:.1f} s", flush=True)
+        print("   ms/step: " + ", ".join(f"{k} {v:.2f}" for k, v in row["ms_per_step"].items()), flush=True)
+        if "composed_over_handfused" in row:
+            print(f"   composed / hand-fused fluid pass: {row['composed_over_handfused']:.3f} "
+                  f"({row['fluid_pass_ms_composed']:.2f} vs {row['fluid_pass_ms_handfused']:.2f} ms)")
+    meta = {"threads": numba.get_num_threads(), "machine": platform.processor() or platform.machine(),
+            "python": sys.version.split()[0], "numba": numba.__version__,
+            "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    res = {"meta": meta, "cases": rows}
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(json.dumps(res, indent=1))
+    print(f"threads {meta['threads']}, peak RSS {meta['peak_rss_MB']:.0f} MB; written {out}")
+    return res

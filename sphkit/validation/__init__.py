@@ -1,0 +1,1 @@
+"""Validation cases: runs compared with published data, printing their errors."""

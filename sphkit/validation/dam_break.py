@@ -1,0 +1,267 @@
+"""The dam break of Cao et al. section 2.3.1 against the experiment (Buchner 2002, probe P1).
+
+Runs the single-phase case, the multi-phase case and the multi-phase case without Shepard at
+one or more resolutions h_w/dx, and writes per run the probe and energy CSVs, and per
+resolution charts like the paper's Figs 2-4 and a metrics table (printed and JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+H_W = 0.6
+G = 9.81
+T_SCALE = math.sqrt(H_W / G)  # t* = t / T_SCALE
+P_SCALE = 1000.0 * G * H_W  # p* = p / (rho g h_w)
+#: published experimental figures at P1 (Buchner 2002 via ../shared/refdata SOURCE.md)
+EXP_ONSET, EXP_PEAK1, EXP_PEAK2 = 2.49, 0.69, 0.88
+
+VARIANTS = {
+    "single": ("dam-break-single", {}),
+    "multi": ("dam-break", {}),
+    "multi-noshepard": ("dam-break", {"scheme.filter": "none"}),
+}
+
+
+def scene_for(variant, resolution, tstar_end, out):
+    from ..scene import load_scene
+
+    name, extra = VARIANTS[variant]
+    dx = H_W / resolution
+    over = {"dx": dx, "end_time": tstar_end * T_SCALE, "output.dir": str(out), "output.every": 0.25 * T_SCALE,
+            "output.probe_every": 0.01 * T_SCALE, **extra}
+    scene = load_scene(name, over)
+    x_wall = scene.domain.max[0]
+    # the sensor: 90 mm across, centred 0.267 h_w above the floor on the downstream wall
+    scene.probes = [type(scene.probes[0])(name="P1", position=(x_wall, 0.267 * H_W), size=0.09, phase="water")]
+    return scene
+
+
+def estimate(variant, resolution, tstar_end):
+    """(particles, steps) of a run, from the scene alone (no compilation)."""
+    import tempfile
+
+    scene = scene_for(variant, resolution, tstar_end, tempfile.gettempdir())
+    eos = scene.make_eos()
+    from ..scheme import Scheme
+
+    sch = scene.scheme_object()
+    p, _ = scene.make_particles(sch.boundary.layers, eos)
+    h = sch.kernel.h_over_dx * scene.dx
+    present = sorted(set(p.phase[p.kind == 0].tolist()))
+    dt = scene.dt or scene.cfl * h / max(eos[k].c0 for k in present)
+    dt = min(dt, 0.25 * math.sqrt(h / G))
+    return p.n, int(math.ceil(scene.end_time / dt))
+
+
+def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
+    from ..diagnostics import EnergyMonitor
+    from ..output import VTUSeries, atomic_write_text
+    from ..probes import ProbeSet
+
+    out.mkdir(parents=True, exist_ok=True)
+    scene = scene_for(variant, resolution, tstar_end, out)
+    t0 = time.perf_counter()
+    solver = scene.build()
+    build = time.perf_counter() - t0
+    probes = ProbeSet(scene.probe_specs(), solver)
+    energy = EnergyMonitor(solver, scene.used_phases)
+    series = VTUSeries(out)
+    every_probe = max(1, int(round(scene.output.probe_every / solver.dt)))
+    every_vtu = max(1, int(round(scene.output.every / solver.dt)))
+    probes.sample(solver)
+    energy.sample(solver)
+    series.write(solver.time, solver.particles)
+    snaps = {}
+    want = [1.74, 2.75, 5.87, 6.75]  # the instants of the paper's Fig. 2
+    bar = None
+    n = solver.n_steps(scene.end_time)
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=f"{variant} h_w/dx={resolution}", unit="step", mininterval=2.0)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        solver.step()
+        k = solver.step_count
+        if k % every_probe == 0:
+            probes.sample(solver)
+            energy.sample(solver)
+        if k % every_vtu == 0:
+            series.write(solver.time, solver.particles)
+        ts = solver.time / T_SCALE
+        for w in want:
+            if w not in snaps and ts >= w:
+                snaps[w] = _snapshot_arrays(solver)
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    stats = solver.stats(wall)
+    stats.update(build_s=build, variant=variant, resolution=resolution)
+    rows = np.array(probes.rows)
+    lines = ["tstar,p1_star"] + [f"{t / T_SCALE:.6f},{v / P_SCALE:.6f}" for t, v in rows]
+    atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
+    energy.write_csv(out / "energy.csv")
+    np.savez_compressed(out / "snapshots.npz", **{f"t{w}": v for w, v in snaps.items()})
+    atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))
+    return stats
+
+
+def _snapshot_arrays(solver):
+    p = solver.particles
+    return np.column_stack([p.pos, p.vel, p.p, p.phase, p.kind])
+
+
+# --------------------------------------------------------------------------- metrics
+def experiment(refdata=None):
+    from .. import refdata as rd
+
+    names, data = rd.read_table(rd.path("zhou1999_buchner2002_dambreak", "exp_pressure_sensor_P1.csv",
+                                        explicit=refdata))
+    return data[:, 0], data[:, 1]
+
+
+def metrics(t, p, exp=None, energy_eps=None):
+    """Onset (first crossing of 0.1), first peak, second peak in t* 5.3-6.5, RMS over [2, 7]."""
+    t, p = np.asarray(t), np.asarray(p)
+    ok = np.isfinite(p)
+    t, p = t[ok], p[ok]
+    m = {}
+    above = np.nonzero(p >= 0.1)[0]
+    if above.size:
+        k = above[0]
+        m["onset"] = float(t[k - 1] + (0.1 - p[k - 1]) * (t[k] - t[k - 1]) / (p[k] - p[k - 1])) if k else float(t[k])
+        w = (t >= m["onset"]) & (t <= m["onset"] + 1.0)
+        j = np.argmax(np.where(w, p, -np.inf))
+        m["peak1"], m["peak1_t"] = float(p[j]), float(t[j])
+    w2 = (t >= 5.3) & (t <= 6.5)
+    if w2.any():
+        j = np.argmax(np.where(w2, p, -np.inf))
+        m["peak2"], m["peak2_t"] = float(p[j]), float(t[j])
+    if exp is not None:
+        te, pe = exp
+        sel = (te >= 2.0) & (te <= 7.0) & (te <= t.max())
+        if sel.any():
+            m["rms_2_7"] = float(np.sqrt(np.mean((np.interp(te[sel], t, p) - pe[sel]) ** 2)))
+            m["rms_window"] = [2.0, float(min(7.0, te[sel].max()))]
+        e = metrics(te, pe)
+        m["onset_err"] = m.get("onset", np.nan) - e.get("onset", np.nan)
+        m["peak1_err_rel"] = m.get("peak1", np.nan) / e.get("peak1", np.nan) - 1
+        if "peak2" in m and "peak2" in e:
+            m["peak2_err_rel"] = m["peak2"] / e["peak2"] - 1
+    if energy_eps is not None:
+        m["eps_end"] = float(energy_eps)
+    return m
+
+
+def load_run(out: Path):
+    d = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1)
+    with open(out / "energy.csv") as f:
+        cols = f.readline().strip().split(",")
+    e = np.loadtxt(out / "energy.csv", delimiter=",", skiprows=1)
+    return d[:, 0], d[:, 1], e[:, 0] / T_SCALE, e[:, cols.index("eps")], json.loads((out / "stats.json").read_text())
+
+
+# --------------------------------------------------------------------------- charts
+def charts(res_dir: Path, resolution, runs: dict, exp):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    if exp is not None:
+        ax.plot(exp[0], exp[1], "ko", ms=3, label="experiment (Buchner 2002)")
+    for v, (t, p, *_rest) in runs.items():
+        ax.plot(t, p, label=f"sphkit {v}")
+    ax.set(xlabel="t (g/h_w)^0.5", ylabel="p / (rho g h_w)", xlim=(0, max(7.0, 0)), title=f"P1, h_w/dx = {resolution}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(res_dir / "fig3_pressure_P1.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for v, (t, p, te, eps, st) in runs.items():
+        ax.plot(te, eps, label=v)
+    ax.set(xlabel="t (g/h_w)^0.5", ylabel="eps (Eq. 20)", title=f"energy, h_w/dx = {resolution}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(res_dir / "fig4_energy.png", dpi=120)
+    plt.close(fig)
+    snap = res_dir / "multi" / "snapshots.npz"
+    if snap.exists():
+        z = np.load(snap)
+        keys = sorted(z.files, key=lambda k: float(k[1:]))
+        if keys:
+            fig, axs = plt.subplots(len(keys), 1, figsize=(8, 2.6 * len(keys)), squeeze=False)
+            for a, k in zip(axs[:, 0], keys):
+                s = z[k]
+                water = (s[:, 6] == 0) & (s[:, 5] == 0)
+                air = (s[:, 6] == 0) & (s[:, 5] == 1)
+                sc = a.scatter(s[water, 0], s[water, 1], c=(s[water, 4] - 500.0) / P_SCALE, s=1, cmap="viridis",
+                               vmin=0, vmax=1)
+                sp = np.hypot(s[air, 2], s[air, 3]) / math.sqrt(G * H_W)
+                a.scatter(s[air, 0], s[air, 1], c=sp, s=0.5, cmap="Greys", vmin=0, vmax=2, alpha=0.6)
+                a.set_aspect("equal")
+                a.set_title(f"t* = {k[1:]}: water p/(rho g h_w) (colour), air |v|/(g h_w)^0.5 (grey)", fontsize=8)
+            fig.colorbar(sc, ax=axs[:, 0].tolist(), shrink=0.6)
+            fig.savefig(res_dir / "fig2_snapshots.png", dpi=110)
+            plt.close(fig)
+
+
+def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break", refdata=None, progress=True,
+             dry_run=False):
+    from .. import refdata as rd
+
+    out = Path(out)
+    try:
+        exp = experiment(refdata)
+    except rd.RefDataMissing as e:
+        print(f"note: {e}\n      metrics against the experiment are left out.")
+        exp = None
+    plan = []
+    for r in resolutions:
+        for v in variants:
+            n, steps = estimate(v, r, tstar_end)
+            plan.append((r, v, n, steps))
+            print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
+    if dry_run:
+        return plan
+    table = []
+    for r in resolutions:
+        res_dir = out / f"res{r}"
+        runs = {}
+        for v in variants:
+            d = res_dir / v
+            if not (d / "stats.json").exists():
+                run_variant(v, r, tstar_end, d, progress=progress)
+            runs[v] = load_run(d)
+        charts(res_dir, r, runs, exp)
+        for v, (t, p, te, eps, st) in runs.items():
+            m = metrics(t, p, exp, energy_eps=float(np.interp(min(7.0, te[-1]), te, eps)))
+            m.update(variant=v, resolution=r, particles=st["particles"], steps=st["steps"], wall_s=st["wall_s"],
+                     particle_steps_per_s=st["particle_steps_per_s"], tstar_end=float(t[-1]))
+            table.append(m)
+    (out).mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(table, indent=1))
+    print_table(table)
+    return table
+
+
+def print_table(table):
+    cols = ["resolution", "variant", "particles", "steps", "wall_s", "particle_steps_per_s", "onset", "peak1",
+            "peak1_t", "peak2", "peak2_t", "rms_2_7", "eps_end"]
+    print(" ".join(f"{c[:12]:>12s}" for c in cols))
+    for m in table:
+        cells = []
+        for c in cols:
+            v = m.get(c, float("nan"))
+            cells.append(f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{str(v):>12s}")
+        print(" ".join(cells))
+    print(f"experiment: onset {EXP_ONSET}, first peak {EXP_PEAK1}, second peak {EXP_PEAK2} (SOURCE.md)")

@@ -1,0 +1,110 @@
+"""The sinking asymmetric box of Cao et al. section 2.3.2 (Figs 5-8), with and without the light
+phase, at several resolutions l/dx: body time series, charts like Figs 6 and 8, and a table of
+displacement and heel angle at t* = 1 and 2 (t* = t (g / 3l)^0.5)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+L, G = 1.0, 1.0
+T_SCALE = math.sqrt(3 * L / G)
+VARIANTS = {"single": "sinking-box-single", "multi": "sinking-box"}
+
+
+def scene_for(variant, resolution, tstar_end, out):
+    from ..scene import load_scene
+
+    return load_scene(VARIANTS[variant], {"dx": L / resolution, "end_time": tstar_end * T_SCALE,
+                                          "output.dir": str(out), "output.every": 0.25 * T_SCALE,
+                                          "output.probe_every": 0.01 * T_SCALE,
+                                          "output.checkpoint_minutes": 10.0})
+
+
+def estimate(variant, resolution, tstar_end):
+    import tempfile
+
+    scene = scene_for(variant, resolution, tstar_end, tempfile.gettempdir())
+    eos = scene.make_eos()
+    sch = scene.scheme_object()
+    p, _ = scene.make_particles(sch.boundary.layers, eos)
+    h = sch.kernel.h_over_dx * scene.dx
+    dt = min(scene.cfl * h / max(e.c0 for e in eos), 0.25 * math.sqrt(h / G))
+    return p.n, int(math.ceil(scene.end_time / dt))
+
+
+def load(out: Path):
+    d = np.loadtxt(out / "bodies.csv", delimiter=",", skiprows=1)
+    cols = (out / "bodies.csv").read_text().splitlines()[0].split(",")
+    return {c: d[:, k] for k, c in enumerate(cols)}
+
+
+def at(series, tstar):
+    t = series["time"] / T_SCALE
+    if t[-1] < tstar:
+        return float("nan"), float("nan")
+    dz = series["z"] - series["z"][0]
+    return float(np.interp(tstar, t, dz)), float(np.degrees(np.interp(tstar, t, series["theta"])))
+
+
+def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box", progress=True, dry_run=False):
+    from ..runner import run_scene
+
+    out = Path(out)
+    for r in resolutions:
+        for v in variants:
+            n, steps = estimate(v, r, tstar_end)
+            print(f"plan: {v:7s} l/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
+    if dry_run:
+        return None
+    runs, table = {}, []
+    for r in resolutions:
+        for v in variants:
+            d = out / f"{v}-res{r}"
+            if not (d / "summary.json").exists() or not json.loads((d / "summary.json").read_text()).get("ok"):
+                resume = (d / "checkpoint.npz").exists()
+                scene = scene_for(v, r, tstar_end, d)
+                run_scene(scene, progress=progress, resume=resume)
+            runs[(v, r)] = load(d)
+            st = json.loads((d / "summary.json").read_text())
+            row = {"variant": v, "resolution": r, "particles": st["particles"], "steps": st["steps"],
+                   "wall_s": st["wall_s"], "particle_steps_per_s": st["particle_steps_per_s"]}
+            for ts in (1.0, 2.0):
+                row[f"dz_t{ts:g}"], row[f"theta_deg_t{ts:g}"] = at(runs[(v, r)], ts)
+            table.append(row)
+    _charts(out, runs)
+    (out / "metrics.json").write_text(json.dumps(table, indent=1))
+    for row in table:
+        print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+    return table
+
+
+def _charts(out, runs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for (v, r), s in sorted(runs.items()):
+        t = s["time"] / T_SCALE
+        axs[0].plot(t, s["z"] - s["z"][0], label=f"{v} l/{r}")
+        axs[1].plot(t, np.degrees(s["theta"]), label=f"{v} l/{r}")
+    axs[0].set(xlabel="t (g/3l)^0.5", ylabel="vertical displacement of G [m]", title="Fig. 6a-like")
+    axs[1].set(xlabel="t (g/3l)^0.5", ylabel="heel angle [deg]", title="Fig. 6b-like")
+    axs[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig6_motions.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5, 6))
+    for (v, r), s in sorted(runs.items()):
+        ax.plot(s["x"], s["z"], label=f"{v} l/{r}")
+    ax.set(xlabel="x_G [m]", ylabel="z_G [m]", title="trajectory of G (Fig. 8-like)")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig8_trajectory.png", dpi=120)
+    plt.close(fig)

@@ -1,0 +1,35 @@
+"""The benchmark and the CLI run and write what they promise (no timing is asserted)."""
+
+import json
+import subprocess
+import sys
+
+
+def test_bench_quick_writes_json(tmp_path):
+    out = tmp_path / "bench.json"
+    r = subprocess.run([sys.executable, "-m", "sphkit.cli", "bench", "--quick", "--steps", "5", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = json.loads(out.read_text())
+    assert res["meta"]["threads"] >= 1 and len(res["cases"]) == 2
+    for row in res["cases"]:
+        for k in ("particles", "steps", "wall_s", "particle_steps_per_s", "pair_interactions_per_s",
+                  "neighbours_per_particle", "ms_per_step", "build_s"):
+            assert k in row
+        assert row["steps"] == 5 and row["neighbours_per_particle"] > 10
+    multi = res["cases"][0]
+    assert 0 < multi["composed_over_handfused"] and multi["handfused_max_rel_diff"] < 1e-9
+
+
+def test_plugins_and_scenes_commands():
+    r = subprocess.run([sys.executable, "-m", "sphkit.cli", "plugins"], capture_output=True, text=True)
+    assert r.returncode == 0 and "renormalized-gaussian" in r.stdout and "sphkit" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "sphkit.cli", "scenes"], capture_output=True, text=True)
+    assert "dam-break" in r.stdout.split() and "sinking-box" in r.stdout.split()
+
+
+def test_validate_dry_run_prints_the_cost():
+    r = subprocess.run([sys.executable, "-m", "sphkit.cli", "validate", "dam-break", "--resolution", "20",
+                        "--dry-run"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("particle-steps") == 3

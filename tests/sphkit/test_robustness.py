@@ -1,0 +1,130 @@
+"""Robustness: blow-ups are caught early, checkpoints resume exactly, signals stop cleanly."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from sphkit.runner import read_checkpoint, run_scene
+from sphkit.scene import Scene, load_scene
+from sphkit.solver import SimulationError
+
+TANK = dict(
+    name="tank", dx=0.02, end_time=0.3, domain={"min": [0, 0], "max": [0.4, 0.4]},
+    phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 14.0}}},
+    blocks=[{"phase": "water", "min": [0.0, 0.0], "max": [0.2, 0.3]}],
+    output={"every": 0.05, "probe_every": 0.01},
+    probes=[{"name": "p", "position": [0.1, 0.05], "phase": "water"}],
+)
+
+
+def test_dt_above_cfl_is_refused_before_any_particle():
+    with pytest.raises(ValidationError, match="above the CFL bound"):
+        Scene.model_validate({**TANK, "dt": 5e-3})
+
+
+def test_blow_up_is_stopped_within_100_steps(tmp_path):
+    h = 1.33 * 0.02
+    dt_cfl = 0.5 * h / 14.0  # the CFL bound: Courant number checks.courant_max = 0.5
+    sc = Scene.model_validate({**TANK, "dt": 10 * dt_cfl, "checks": {"courant": "warn"},
+                               "output": {"dir": str(tmp_path), "every": 1.0}})
+    stats = run_scene(sc, progress=False)
+    assert not stats["ok"]
+    assert stats["steps"] <= 100
+    assert "health check" in stats["error"] and "step" in stats["error"] and "particle id" in stats["error"]
+    assert any(name in stats["error"] for name in ("'nonfinite'", "'outside'", "'density'"))
+    snaps = sorted(tmp_path.glob("particles_*.vtu"))
+    assert len(snaps) >= 2  # the initial one and the last state for inspection
+
+
+def test_courant_check_stops_by_default():
+    sc = Scene.model_validate({**TANK, "dt": 10 * 0.1 * 1.33 * 0.02 / 14.0, "checks": {"courant": "warn"}})
+    s = sc.build()
+    s.checks["courant"] = ("stop", 0.5)
+    with pytest.raises(SimulationError, match="'courant'.*CFL bound"):
+        for _ in range(20):
+            s.step()
+
+
+def test_count_and_mass_conserved_exactly():
+    s = Scene.model_validate(TANK).build()
+    p = s.particles
+    n0, m0, ids0 = p.n, p.mass.sum(), np.sort(p.ids)
+    mass_by_id = p.mass[np.argsort(p.ids)].copy()
+    for _ in range(120):  # includes re-sorting (every 50) and filtering (every 20)
+        s.step()
+    assert p.n == n0 and np.array_equal(np.sort(p.ids), ids0)
+    assert np.array_equal(p.mass[np.argsort(p.ids)], mass_by_id)
+    assert p.mass.sum() == pytest.approx(m0, rel=1e-15)
+
+
+def _cli(args, **kw):
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    return subprocess.Popen([sys.executable, "-m", "sphkit.cli", *args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def _scene_file(tmp_path, name, extra=None):
+    import yaml
+
+    d = {**TANK, "end_time": 0.15, "output": {"dir": str(tmp_path / name), "every": 0.05, "probe_every": 0.01,
+                                             "checkpoint_every": 40, "checkpoint_minutes": 0}}
+    d.update(extra or {})
+    f = tmp_path / f"{name}.yaml"
+    f.write_text(yaml.safe_dump(d))
+    return f
+
+
+def test_kill_9_then_resume_reproduces_the_uninterrupted_run(tmp_path):
+    full = _cli(["run", str(_scene_file(tmp_path, "full")), "-q"])
+    out, _ = full.communicate(timeout=300)
+    assert full.returncode == 0, out
+    ref = read_checkpoint(tmp_path / "full" / "checkpoint.npz")
+
+    victim = _cli(["run", str(_scene_file(tmp_path, "killed")), "-q"])
+    ck = tmp_path / "killed" / "checkpoint.npz"
+    t0 = time.time()
+    while time.time() - t0 < 240:
+        if ck.exists() and read_checkpoint(ck)["step_count"] >= 80:
+            break
+        time.sleep(0.05)
+    victim.send_signal(signal.SIGKILL)
+    victim.wait()
+    st = read_checkpoint(ck)
+    assert 0 < st["step_count"] < ref["step_count"], "the kill came too late to test anything"
+    res = _cli(["run", "--resume", str(tmp_path / "killed"), "-q"])
+    out, _ = res.communicate(timeout=300)
+    assert res.returncode == 0, out
+    got = read_checkpoint(ck)
+    assert got["step_count"] == ref["step_count"]
+    for k in ("pos", "vel", "rho", "p", "ids"):
+        np.testing.assert_array_equal(got["particles"][k], ref["particles"][k])  # bitwise identical
+    a = (tmp_path / "full" / "probes.csv").read_text()
+    b = (tmp_path / "killed" / "probes.csv").read_text()
+    assert a == b
+    pvd = (tmp_path / "killed" / "particles.pvd").read_text()
+    assert pvd.count("<DataSet") == (tmp_path / "full" / "particles.pvd").read_text().count("<DataSet")
+
+
+def test_sigterm_writes_a_checkpoint_and_exits_cleanly(tmp_path):
+    f = _scene_file(tmp_path, "term", {"end_time": 5.0})
+    proc = _cli(["run", str(f), "-q"])
+    probe = tmp_path / "term" / "probes.csv"
+    t0 = time.time()
+    while not (tmp_path / "term" / "checkpoint.npz").exists() and time.time() - t0 < 240:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, out
+    assert "continue with: sphkit run --resume" in out
+    st = read_checkpoint(tmp_path / "term" / "checkpoint.npz")
+    summary = json.loads((tmp_path / "term" / "summary.json").read_text())
+    assert summary["steps"] == st["step_count"] > 0
+    assert probe.exists() and not list((tmp_path / "term").glob(".*.tmp"))
