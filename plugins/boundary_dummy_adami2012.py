@@ -4,8 +4,14 @@ Eq. 14 (corrected, NOTES.md), r_bj = x_j - x_b, summed over fluid particles of e
     P_b = sum_j V_j W_bj [P_j + rho_j (a_b - g) . r_bj] / sum_j V_j W_bj
 Eq. 17: rho_b from the inverse of the wall phase's EOS (water). A wall particle with no
 fluid neighbour keeps the EOS pressure at rest (P0). The wall velocity seen by the fluid
-is the wall's own rigid velocity (no extrapolated no-slip velocity).
+is the wall's own rigid velocity (no extrapolated no-slip velocity). The wall pressure is clamped
+at zero (absolute) by default: without a background pressure, a splash's negative pressure would
+otherwise be extrapolated into the wall and pull fluid through it (seen: the single-phase dam break
+at h_w/dx = 20 leaked a particle through the floor at t* = 4.7).
 """
+
+import numpy as np
+from pydantic import Field
 
 from sphkit.interfaces import BoundaryModel
 from sphkit.jit import jit
@@ -16,10 +22,14 @@ class DummyAdami(BoundaryModel):
 
     name = "dummy-adami"
     reference = "Adami, Hu & Adams 2012, J Comput Phys 231; Cao et al. Eqs 14-17"
+    clamp_negative: bool = Field(True, description="clamp the wall pressure at >= 0 (absolute), as PySPH's "
+                                                   "ClampWallPressure: a negative wall pressure pulls fluid into "
+                                                   "the wall in single-phase splashes (no P0)")
 
     def make(self, w, dwdr, wall_eos, gravity, h):
         gx, gz = float(gravity[0]), float(gravity[1])
         p_rest = float(wall_eos.pressure_np(wall_eos.rho0))
+        p_min = 0.0 if self.clamp_negative else -np.inf
         _, density = wall_eos.make()
 
         @jit
@@ -32,6 +42,8 @@ class DummyAdami(BoundaryModel):
         @jit
         def finalize(i, s0, s1, s2, d):
             p = s1 / s0 if s0 > 0.0 else p_rest
+            if p < p_min:
+                p = p_min
             d.p[i] = p
             d.rho[i] = density(p)  # Eq. 17
             d.drho[i] = 0.0

@@ -60,8 +60,8 @@ def cases(quick=False):
            ("single-phase Wendland C2 h=1.4dx verlet ~80k", "dam-break-single",
             {"dx": H_W / 190, "scheme.kernel": {"name": "wendland-c2", "h_over_dx": 1.4},
              "scheme.integrator": "verlet", "scheme.filter": "none"})]
-    for res in (40, 80, 160, 320):  # scaling: ~5k to ~1M particles
-        out.append((f"scaling single h_w/dx={res}", "dam-break-single", {"dx": H_W / res}))
+    for res in (20, 40, 80, 160, 240):  # scaling: ~7k to ~1M particles (multi-phase: the tank is full)
+        out.append((f"scaling multi h_w/dx={res}", "dam-break", {"dx": H_W / res}))
     return out
 
 
@@ -132,6 +132,14 @@ def _handfused_ratio(solver, reps=20):
             "composed_over_handfused": t["composed"] / t["hand"], "handfused_max_rel_diff": diff}
 
 
+def _particles(name, over):
+    from .scene import load_scene
+
+    scene = load_scene(name, over)
+    p, _ = scene.make_particles(3, scene.make_eos())
+    return p.n
+
+
 def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None):
     import numba
 
@@ -141,9 +149,10 @@ def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None)
     for label, name, over in cases(quick):
         if only and only not in label:
             continue
-        n_est = None
         print(f"-- {label}", flush=True)
-        row = run_case(label, name, over, steps, warmup, handfused="multi" in label)
+        # the same particle-steps budget for every case, at least 10 steps
+        n_case = steps if quick else max(10, min(steps, int(2e7 / _particles(name, over))))
+        row = run_case(label, name, over, n_case, warmup, handfused="multi" in label and "scaling" not in label)
         rows.append(row)
         print(f"   {row['particles']:>8d} particles  {row['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  "
               f"{row['pair_interactions_per_s'] / 1e6:7.1f} M pairs/s  {row['neighbours_per_particle']:.1f} nb  "

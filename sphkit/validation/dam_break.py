@@ -85,9 +85,18 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc=f"{variant} h_w/dx={resolution}", unit="step", mininterval=2.0)
+    from ..solver import SimulationError
+
     t0 = time.perf_counter()
+    error = None
     for _ in range(n):
-        solver.step()
+        try:
+            solver.step()
+        except SimulationError as e:  # keep what was computed, say why it stopped
+            error = str(e)
+            print(f"\n{variant} h_w/dx={resolution} stopped: {e}")
+            series.write(solver.time, solver.particles)
+            break
         k = solver.step_count
         if k % every_probe == 0:
             probes.sample(solver)
@@ -104,7 +113,7 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
     if bar is not None:
         bar.close()
     stats = solver.stats(wall)
-    stats.update(build_s=build, variant=variant, resolution=resolution)
+    stats.update(build_s=build, variant=variant, resolution=resolution, ok=error is None, error=error)
     rows = np.array(probes.rows)
     lines = ["tstar,p1_star"] + [f"{t / T_SCALE:.6f},{v / P_SCALE:.6f}" for t, v in rows]
     atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
@@ -246,7 +255,8 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
         for v, (t, p, te, eps, st) in runs.items():
             m = metrics(t, p, exp, energy_eps=float(np.interp(min(7.0, te[-1]), te, eps)))
             m.update(variant=v, resolution=r, particles=st["particles"], steps=st["steps"], wall_s=st["wall_s"],
-                     particle_steps_per_s=st["particle_steps_per_s"], tstar_end=float(t[-1]))
+                     particle_steps_per_s=st["particle_steps_per_s"], tstar_end=float(t[-1]),
+                     error=st.get("error"))
             table.append(m)
     (out).mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(table, indent=1))

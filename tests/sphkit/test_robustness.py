@@ -54,7 +54,9 @@ def test_courant_check_stops_by_default():
 
 
 def test_count_and_mass_conserved_exactly():
-    s = Scene.model_validate(TANK).build()
+    body = {"name": "rigid-2d", "center": [0.3, 0.34], "width": 0.12, "height": 0.08, "mass": 4.0, "inertia": 0.01}
+    s = Scene.model_validate({**TANK, "bodies": [body]}).build()
+    assert s.particles.count(kind=2) > 0
     p = s.particles
     n0, m0, ids0 = p.n, p.mass.sum(), np.sort(p.ids)
     mass_by_id = p.mass[np.argsort(p.ids)].copy()
