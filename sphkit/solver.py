@@ -133,7 +133,6 @@ class Solver:
         self.time = 0.0
         self.step_count = 0
         self.evaluations = 0
-        self.pair_count = 0
         self.timers = defaultdict(float)
         self.evaluate()  # pressures, wall states and rates at t = 0
 
