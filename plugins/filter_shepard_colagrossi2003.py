@@ -2,10 +2,13 @@
 
 rho_i = sum_j m_j W_ij / sum_j V_j W_ij, j of the same phase as i, self included; every n steps.
 
-Walls: dummy wall particles carry the wall phase's (water's) density from Eq. 17, so they are
-counted as particles of that phase (``include_walls = true``, sphkit's reading). Without them
-(``include_walls = false``, the most literal reading) the sum near a wall sees only the fluid
-above and the filter pulls the floor pressure of a tank at rest ~7% low at H/dx = 20.
+Walls: the sums run over fluid particles of the phase only (``include_walls = false``, the
+paper's reading, the default). Near a wall the sum then sees only the fluid on one side: in a
+tank at rest (H/dx = 20) the floor pressure settles 4% low (0.960). ``include_walls = true`` counts the
+dummy wall particles (which carry the water EOS density of Eq. 17) as water: the tank's floor
+pressure is then exact (0.999), but in dynamic flows it lets fluid through the walls (the dam
+break at h_w/dx = 20 leaked a bottom-row particle through the floor at t* = 4.5 single-phase and
+t* ~ 2 multi-phase; without it, or without the filter, neither leaked). Measured, not tuned.
 """
 
 from pydantic import Field
@@ -19,7 +22,8 @@ class Shepard(DensityFilter):
 
     name = "shepard"
     reference = "Cao et al. Eqs 12-13; Colagrossi & Landrini 2003"
-    include_walls: bool = Field(True, description="count wall/body particles as particles of the wall phase")
+    include_walls: bool = Field(False, description="count wall/body particles as particles of the wall phase "
+                                                   "(exact hydrostatics near walls, but leaks in dynamic flows)")
 
     @property
     def includes_walls(self):

@@ -58,14 +58,25 @@ def assert_inside(s, top):
     assert np.all((x > 0) & (x < W) & (z > 0) & (z < top)), "a fluid particle crossed a wall"
 
 
-@pytest.mark.parametrize("boundary,tol", [("dummy-adami", 0.02), ("dynamic-crespo", 0.15)])
+@pytest.mark.parametrize("boundary,tol", [("dummy-adami", 0.02), ("dynamic-crespo", 0.02)])
 def test_single_phase_tank_at_rest(boundary, tol):
-    s = tank(False, 0.01, boundary)  # H/dx = 20, the paper's scheme (Shepard every 20 steps)
+    s = tank(False, 0.01, boundary, filt="none")  # H/dx = 20; the walls alone (no density filter)
     ratio = run_and_sample(s, 0.5, 0.1)
     print(f"{boundary}: floor pressure / (sum m g / W) = {ratio:.4f}")
     assert abs(ratio - 1) < tol
     assert_inside(s, np.inf)
     assert np.abs(s.particles.vel[s.particles.kind == FLUID]).max() < 0.05
+
+
+@pytest.mark.parametrize("include_walls,tol", [(False, 0.05), (True, 0.02)])
+def test_shepard_filter_near_walls(include_walls, tol):
+    """The paper's Shepard filter over fluid only biases the floor pressure low (4.4% at H/dx = 20,
+    a one-sided sum near the wall); counting the wall particles removes the bias (but see
+    filter_shepard_colagrossi2003.py: it leaks in dynamic flows, so it is not the default)."""
+    s = tank(False, 0.01, filt={"name": "shepard", "every": 20, "include_walls": include_walls})
+    ratio = run_and_sample(s, 0.5, 0.1)
+    print(f"Shepard include_walls={include_walls}: floor pressure ratio = {ratio:.4f}")
+    assert abs(ratio - 1) < tol
 
 
 def test_two_phase_tank_at_rest():
