@@ -70,7 +70,7 @@ def test_single_phase_tank_at_rest(boundary, tol):
 
 @pytest.mark.parametrize("include_walls,tol", [(False, 0.05), (True, 0.02)])
 def test_shepard_filter_near_walls(include_walls, tol):
-    """The paper's Shepard filter over fluid only biases the floor pressure low (4.4% at H/dx = 20,
+    """The paper's Shepard filter over fluid only biases the floor pressure low (4% at H/dx = 20,
     a one-sided sum near the wall); counting the wall particles removes the bias (but see
     filter_shepard_colagrossi2003.py: it leaks in dynamic flows, so it is not the default)."""
     s = tank(False, 0.01, filt={"name": "shepard", "every": 20, "include_walls": include_walls})
