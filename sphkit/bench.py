@@ -17,33 +17,25 @@ H_W = 0.6
 
 
 def _count_pairs():
-    from .jit import pjit
-    from numba import prange
+    """Neighbours within the support of each fluid particle, through the same executor as the physics."""
+    from .executor import kind_mask, make_interaction
+    from .jit import jit
+    from .particles import BODY, FLUID, WALL
 
-    @pjit
-    def count(pos, kind, g):
-        n = pos.shape[0]
-        out = np.zeros(n, np.int64)
-        for i in prange(n):
-            if kind[i] != 0:
-                continue
-            ci = g.cell[i]
-            cz0 = ci // g.ncx
-            cx0 = ci - cz0 * g.ncx
-            lo_x = max(cx0 - g.reach, 0)
-            hi_x = min(cx0 + g.reach, g.ncx - 1)
-            c = 0
-            for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
-                row = cz * g.ncx
-                for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
-                    j = g.order[k]
-                    rx = pos[i, 0] - pos[j, 0]
-                    rz = pos[i, 1] - pos[j, 1]
-                    r2 = rx * rx + rz * rz
-                    if j != i and r2 < g.r2max:
-                        c += 1
-            out[i] = c
-        return out
+    @jit
+    def one(i, j, rx, rz, r, d):
+        return 1.0, 0.0, 0.0
+
+    @jit
+    def store(i, s0, s1, s2, d):
+        d.tmp[i] = s0
+
+    run = make_interaction(one, store, kind_mask(FLUID), kind_mask(FLUID, WALL, BODY))
+
+    def count(particles, grid):
+        particles.tmp[:] = 0.0
+        run(particles.data(), grid.data())
+        return particles.tmp[particles.kind == FLUID]
 
     return count
 
@@ -81,8 +73,7 @@ def run_case(label, name, over, steps, warmup, handfused=False):
         solver.step()
     wall = time.perf_counter() - t0
     solver.grid.bin(p.pos)
-    nb = _count_pairs()(p.pos, p.kind, solver.grid.data())
-    pairs = int(nb.sum())
+    pairs = int(_count_pairs()(p, solver.grid).sum())
     evals = solver.scheme.integrator.evaluations_per_step
     row = {
         "case": label, "particles": p.n, "fluid": int((p.kind == 0).sum()), "steps": steps, "wall_s": wall,
