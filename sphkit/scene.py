@@ -343,6 +343,18 @@ class Scene(_Model):
 
         return [get_registry().create("body", dict(b)) for b in self.bodies]
 
+    def cost(self):
+        """(particles, steps) of this scene, without compiling anything."""
+        from .scheme import time_step
+
+        eos = self.make_eos()
+        sch = self.scheme_object()
+        p, _ = self.make_particles(sch.boundary.layers, eos)
+        h = sch.kernel.h_over_dx * self.dx
+        present = sorted(set(p.phase[p.kind == FLUID].tolist()))
+        dt = self.dt or time_step(h, max(eos[k].c0 for k in present), self.gravity, self.cfl)
+        return p.n, int(math.ceil(self.end_time / dt - 1e-9))
+
     def wall_phase_index(self, eos):
         used = self.used_phases
         if self.walls.phase is not None and self.walls.phase in used:

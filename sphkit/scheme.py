@@ -29,6 +29,13 @@ ROLES = {"kernel": "kernel", "formulation": "formulation", "viscosity": "viscosi
 _CACHE: dict = {}
 
 
+def time_step(h: float, c_max: float, gravity, cfl: float) -> float:
+    """The constant time step: cfl h / c_max, and at most 0.25 sqrt(h / |g|)."""
+    dt = cfl * h / c_max
+    g = float(np.hypot(*gravity))
+    return min(dt, 0.25 * float(np.sqrt(h / g))) if g > 0 else dt
+
+
 @dataclass
 class CompiledScheme:
     """The fused, compiled passes of one scheme (plain functions, no objects inside)."""
@@ -167,10 +174,7 @@ class Scheme:
         particles.c[fl] = c0[particles.phase[fl]]
         particles.c[~fl] = c0[wall_phase]
         present = np.unique(particles.phase[fl]) if fl.any() else np.array([wall_phase])
-        dt_cfl = cfl * h / float(c0[present].max())
-        g = float(np.hypot(*gravity))
-        if g > 0:
-            dt_cfl = min(dt_cfl, 0.25 * np.sqrt(h / g))
+        dt_cfl = time_step(h, float(c0[present].max()), gravity, cfl)
         return Solver(self, compiled, particles, phases, dx=dx, h=h, gravity=gravity,
                       dt=dt if dt is not None else dt_cfl, dt_cfl=dt_cfl, box=box, sort_every=sort_every,
                       wall_phase=wall_phase, bodies=bodies, check_every=check_every, checks=checks)

@@ -46,17 +46,7 @@ def estimate(variant, resolution, tstar_end):
     """(particles, steps) of a run, from the scene alone (no compilation)."""
     import tempfile
 
-    scene = scene_for(variant, resolution, tstar_end, tempfile.gettempdir())
-    eos = scene.make_eos()
-    from ..scheme import Scheme
-
-    sch = scene.scheme_object()
-    p, _ = scene.make_particles(sch.boundary.layers, eos)
-    h = sch.kernel.h_over_dx * scene.dx
-    present = sorted(set(p.phase[p.kind == 0].tolist()))
-    dt = scene.dt or scene.cfl * h / max(eos[k].c0 for k in present)
-    dt = min(dt, 0.25 * math.sqrt(h / G))
-    return p.n, int(math.ceil(scene.end_time / dt))
+    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir()).cost()
 
 
 def run_variant(variant, resolution, tstar_end, out: Path, progress=False):

@@ -25,15 +25,10 @@ def scene_for(variant, resolution, tstar_end, out):
 
 
 def estimate(variant, resolution, tstar_end):
+    """(particles, steps) of a run, from the scene alone (no compilation)."""
     import tempfile
 
-    scene = scene_for(variant, resolution, tstar_end, tempfile.gettempdir())
-    eos = scene.make_eos()
-    sch = scene.scheme_object()
-    p, _ = scene.make_particles(sch.boundary.layers, eos)
-    h = sch.kernel.h_over_dx * scene.dx
-    dt = min(scene.cfl * h / max(e.c0 for e in eos), 0.25 * math.sqrt(h / G))
-    return p.n, int(math.ceil(scene.end_time / dt))
+    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir()).cost()
 
 
 def load(out: Path):
