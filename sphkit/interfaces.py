@@ -16,10 +16,12 @@ and ``d`` the :class:`sphkit.particles.ParticleData` tuple of arrays; finalisers
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from .jit import jit
 
 
 class Method(BaseModel, ABC):
@@ -186,7 +188,22 @@ class Formulation(Method):
 
 # --------------------------------------------------------------------------- viscosity
 class Viscosity(Method):
-    """A viscous (or artificial-viscous) pair acceleration."""
+    """A viscous (or artificial-viscous) pair acceleration.
+
+    ``walls`` says what the term does between a fluid particle and a wall or body particle:
+    ``"no-slip"`` applies it with the solid's own (rigid) velocity, ``"free-slip"`` leaves it
+    out (no tangential stress from the wall). The builder calls :meth:`make_solid` for those pairs.
+    """
+
+    walls: Literal["no-slip", "free-slip"] = Field(
+        "no-slip", description="the viscous term between fluid and wall/body particles: 'no-slip' (with the "
+                               "solid's rigid velocity) or 'free-slip' (left out)")
+
+    def make_solid(self, h: float, c_ref: float | None = None):
+        """The jitted term for fluid-solid pairs (same signature as :meth:`make`)."""
+        if self.walls == "no-slip":
+            return self.make(h, c_ref)
+        return _no_stress
 
     @abstractmethod
     def make(self, h: float, c_ref: float | None = None):
@@ -197,6 +214,11 @@ class Viscosity(Method):
     @abstractmethod
     def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
         """numpy reference of the compiled function."""
+
+
+@jit
+def _no_stress(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
+    return 0.0, 0.0
 
 
 # --------------------------------------------------------------------------- boundary

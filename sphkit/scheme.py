@@ -92,6 +92,7 @@ class Scheme:
         w, dwdr = self.kernel.make(h, dim)
         continuity, momentum = self.formulation.make()
         visc = self.viscosity.make(h, phases[wall_phase].c0)
+        visc_solid = self.viscosity.make_solid(h, phases[wall_phase].c0)
         p_of = make_phase_select([e.make()[0] for e in phases])
         gx, gz = float(gravity[0]), float(gravity[1])
 
@@ -112,7 +113,10 @@ class Scheme:
             m_j = d.mass[j]
             drho = continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz)
             ax, az = momentum(d.p[i], d.p[j], rho_i, rho_j, m_i, m_j, gwx, gwz)
-            vx, vz = visc(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
+            if d.kind[j] == FLUID:
+                vx, vz = visc(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
+            else:  # a wall or body neighbour (or, in the reaction pass, the body particle itself)
+                vx, vz = visc_solid(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
             return drho, ax + vx, az + vz
 
         @jit

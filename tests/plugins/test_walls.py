@@ -87,3 +87,30 @@ def test_two_phase_tank_at_rest():
     print(f"two-phase: floor pressure / (sum m g / W) = {ratio:.4f}")
     assert abs(ratio - 1) < 0.02
     assert_inside(s, 1.5 * H)
+
+
+@pytest.mark.parametrize("viscosity", [{"name": "monaghan-artificial", "alpha": 0.1},
+                                       {"name": "laminar-morris", "nu": 1e-3}], ids=lambda v: v["name"])
+def test_free_slip_walls_exert_no_tangential_stress(viscosity):
+    """A water layer sliding over the floor at uniform speed, no gravity: with no-slip walls the
+    viscous term drags the bottom rows back; with free-slip walls (the term left out against the
+    wall) no particle gets a tangential acceleration, and the fluid-fluid term is unchanged (uniform flow)."""
+
+    def sliding(walls):
+        scene = Scene.model_validate(dict(
+            dx=0.01, end_time=1.0, gravity=[0.0, 0.0], domain={"min": [0, 0], "max": [W, H]},
+            phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 10.0}}},
+            blocks=[{"phase": "water", "min": [0, 0], "max": [W, H / 2]}], walls={"sides": ["bottom"]},
+            scheme={"viscosity": {**viscosity, "walls": walls}, "filter": "none"}))
+        s = scene.build()
+        p = s.particles
+        fl = p.kind == FLUID
+        p.vel[fl, 0] = 0.5
+        s.evaluate()
+        return p.acc[fl, 0], p.pos[fl, 1]
+
+    ax_ns, z = sliding("no-slip")
+    ax_fs, _ = sliding("free-slip")
+    bottom = z < 2 * 0.01
+    assert ax_ns[bottom].mean() < -1e-3 * 0.5  # dragged back by the wall
+    np.testing.assert_allclose(ax_fs, 0.0, atol=1e-9)
