@@ -21,14 +21,22 @@ class DamBreakGreco(InitialPressure):
     floor: float = Field(0.0, description="z of the floor [m]")
     terms: int = Field(1000, ge=1, le=100000, description="terms of the series (the paper: 1001)")
 
-    def heavy_np(self, x, z):
-        rho_g_h = 1.0  # scaled by rho g h below
+    def heavy_np(self, x, z, chunk=4096):
+        """Eq. 19 / (rho g h), summed over the series in chunks of particles (memory ~ chunk x terms)."""
         h = self.height
-        xx = np.minimum(np.asarray(x, float) - self.front, 0.0)[..., None]
-        zz = (np.asarray(z, float) - self.floor)[..., None]
-        k = 2 * np.arange(self.terms + 1) + 1
-        series = np.sum(np.exp(k * np.pi * xx / (2 * h)) * np.cos(k * np.pi * zz / (2 * h)) / k**2, axis=-1)
-        return rho_g_h * ((h - zz[..., 0]) / h - 8.0 / np.pi**2 * series)  # Eq. 19 / (rho g h)
+        x = np.atleast_1d(np.asarray(x, float))
+        z = np.atleast_1d(np.asarray(z, float))
+        x, z = np.broadcast_arrays(x, z)
+        shape = x.shape
+        xx = np.minimum(x.ravel() - self.front, 0.0)
+        zz = z.ravel() - self.floor
+        k = 2 * np.arange(self.terms + 1) + 1.0
+        series = np.empty(xx.size)
+        for a in range(0, xx.size, chunk):
+            xs, zs_ = xx[a:a + chunk, None], zz[a:a + chunk, None]
+            series[a:a + chunk] = (np.exp(k * np.pi * xs / (2 * h)) * np.cos(k * np.pi * zs_ / (2 * h)) / k**2).sum(1)
+        out = (h - zz) / h - 8.0 / np.pi**2 * series  # Eq. 19 / (rho g h)
+        return out.reshape(shape)
 
     def pressure_np(self, pos, phase, rho0, gravity, info):
         g = float(np.hypot(*gravity))

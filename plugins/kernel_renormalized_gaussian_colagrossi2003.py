@@ -43,3 +43,10 @@ class RenormalizedGaussian(Kernel):
             return -2.0 * q * np.exp(-q * q)
 
         return f, df
+
+    def make_dshape_over_q(self):
+        @jit
+        def g(q2):
+            return -2.0 * np.exp(-q2)  # (df/dq) / q: no square root, no division
+
+        return g

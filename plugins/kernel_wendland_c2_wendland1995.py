@@ -40,3 +40,11 @@ class WendlandC2(Kernel):
             return -5.0 * q * t * t * t
 
         return f, df
+
+    def make_dshape_over_q(self):
+        @jit
+        def g(q2):
+            t = 1.0 - 0.5 * np.sqrt(q2)
+            return -5.0 * t * t * t  # (df/dq) / q
+
+        return g

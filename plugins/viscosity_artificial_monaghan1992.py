@@ -45,7 +45,7 @@ class MonaghanArtificial(Viscosity):
             vr = dvx * rx + dvz * rz
             if switched and vr >= 0.0:
                 return 0.0, 0.0
-            s = ah * m_j * (c_i + c_j) / (rho_i + rho_j) * vr / (r2 + eps2)  # Eq. 11
+            s = ah * m_j * (c_i + c_j) * vr / ((rho_i + rho_j) * (r2 + eps2))  # Eq. 11
             return s * gwx, s * gwz
 
         return visc

@@ -12,6 +12,7 @@ import numpy as np
 from numba import prange
 
 from .jit import pjit
+from .particles import BODY, FLUID, WALL
 
 
 def kind_mask(*kinds) -> int:
@@ -21,11 +22,15 @@ def kind_mask(*kinds) -> int:
     return m
 
 
+_ALL_KINDS = kind_mask(FLUID, WALL, BODY)
+
+
 def make_interaction(pair, finalize, targets: int, sources: int, include_self: bool = False):
     """A loop over particles i of kind in ``targets``; for each, sum ``pair(i, j, rx, rz, r, d)``
     over neighbours j of kind in ``sources`` within the grid radius, then ``finalize(i, s0, s1, s2, d)``.
     The pair i == j is passed (with r = 0) only when ``include_self``."""
     tmask, smask, self_too = int(targets), int(sources), bool(include_self)
+    any_source = smask == _ALL_KINDS  # compile-time constant: no per-neighbour kind test
 
     @pjit
     def run(d, g):
@@ -47,7 +52,7 @@ def make_interaction(pair, finalize, targets: int, sources: int, include_self: b
                 row = cz * g.ncx
                 for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
                     j = g.order[k]
-                    if not ((smask >> d.kind[j]) & 1):
+                    if not any_source and not ((smask >> d.kind[j]) & 1):
                         continue
                     if j == i:
                         if self_too:

@@ -110,6 +110,43 @@ class Kernel(Method):
 
         return w, dwdr
 
+    def make_dshape_over_q(self):
+        """Optional: a jitted ``g(q2) = (df/dq) / q`` as a function of q^2 (inside the support), which
+        lets the pair loops skip a square root and a division (the Gaussian needs neither). ``None``:
+        the builder derives it from ``make_shape``."""
+        return None
+
+    def grad_factor_np(self, r2, h, dim=2):
+        """numpy reference of the gradient factor F(r^2) = (dW/dr) / r, so grad_i W_ij = F r_ij."""
+        r = np.sqrt(np.asarray(r2, dtype=float))
+        safe = np.where(r > 0, r, 1.0)
+        return np.where(r > 0, self.dwdr_np(safe, h, dim) / safe, 0.0)
+
+    def make_gradient(self, h: float, dim: int = 2):
+        """Jitted ``F(r2) = (dW/dr)(r) / r`` for a fixed h (zero outside the support), r2 = r^2 > 0."""
+        from .jit import jit
+
+        sig2 = self.normalisation(dim) / h**dim / (h * h)  # (dW/dr)/r = sig/h^2 (df/dq)/q
+        inv_h2 = 1.0 / (h * h)
+        q2max = float(self.support) ** 2
+        g = self.make_dshape_over_q()
+        if g is None:
+            _, df = self.make_shape()
+
+            @jit
+            def g(q2):
+                q = np.sqrt(q2)
+                return df(q) / q
+
+        @jit
+        def grad_factor(r2):
+            q2 = r2 * inv_h2
+            if q2 >= q2max:
+                return 0.0
+            return sig2 * g(q2)
+
+        return grad_factor
+
 
 # --------------------------------------------------------------------------- EOS
 class EquationOfState(Method):
@@ -200,9 +237,10 @@ class Viscosity(Method):
                                "solid's rigid velocity) or 'free-slip' (left out)")
 
     def make_solid(self, h: float, c_ref: float | None = None):
-        """The jitted term for fluid-solid pairs (same signature as :meth:`make`)."""
+        """The jitted term for fluid-solid pairs (same signature as :meth:`make`), or ``None`` when
+        it is the fluid-fluid term itself (no-slip: the builder then compiles no branch on the kind)."""
         if self.walls == "no-slip":
-            return self.make(h, c_ref)
+            return None
         return _no_stress
 
     @abstractmethod

@@ -90,9 +90,13 @@ class Scheme:
         if dim != 2:
             raise NotImplementedError("the compiled pair loops are 2D for now (dim = 2)")
         w, dwdr = self.kernel.make(h, dim)
+        grad_factor = self.kernel.make_gradient(h, dim)
         continuity, momentum = self.formulation.make()
         visc = self.viscosity.make(h, phases[wall_phase].c0)
         visc_solid = self.viscosity.make_solid(h, phases[wall_phase].c0)
+        split = visc_solid is not None  # a compile-time constant in the pair function
+        if not split:
+            visc_solid = visc
         p_of = make_phase_select([e.make()[0] for e in phases])
         gx, gz = float(gravity[0]), float(gravity[1])
 
@@ -102,7 +106,8 @@ class Scheme:
 
         @jit
         def fluid_pair(i, j, rx, rz, r, d):
-            f = dwdr(r) / r
+            r2 = rx * rx + rz * rz  # r itself is not needed (the executor's sqrt is dead code here)
+            f = grad_factor(r2)
             gwx = f * rx
             gwz = f * rz
             dvx = d.vel[i, 0] - d.vel[j, 0]
@@ -113,10 +118,10 @@ class Scheme:
             m_j = d.mass[j]
             drho = continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz)
             ax, az = momentum(d.p[i], d.p[j], rho_i, rho_j, m_i, m_j, gwx, gwz)
-            if d.kind[j] == FLUID:
-                vx, vz = visc(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
+            if not split or d.kind[j] == FLUID:
+                vx, vz = visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
             else:  # a wall or body neighbour (or, in the reaction pass, the body particle itself)
-                vx, vz = visc_solid(dvx, dvz, rx, rz, r * r, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
+                vx, vz = visc_solid(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, d.c[i], d.c[j], m_i, m_j)
             return drho, ax + vx, az + vz
 
         @jit

@@ -85,3 +85,14 @@ def test_gradient_antisymmetry_and_lattice_sum(kernel):
     m = (rr > 0) & (rr < kernel.support * h)
     grad = np.sum((kernel.dwdr_np(rr[m], h) / rr[m])[:, None] * d[m], axis=0) * DX**2
     assert np.all(np.abs(grad) < 1e-10 / h)
+
+
+def test_gradient_factor_compiled_equals_numpy(kernel):
+    """F(r^2) = (dW/dr)/r, the form the fluid pass uses (no square root for the Gaussian)."""
+    h = 0.013
+    F = kernel.make_gradient(h)
+    _, dwdr = kernel.make(h)
+    r = np.linspace(1e-3 * h, 1.2 * kernel.support * h, 301)
+    got = np.array([F(x * x) for x in r])
+    np.testing.assert_allclose(got, kernel.grad_factor_np(r * r, h), rtol=1e-12, atol=1e-12 * np.abs(got).max())
+    np.testing.assert_allclose(got, [dwdr(x) / x for x in r], rtol=1e-12, atol=1e-12 * np.abs(got).max())
