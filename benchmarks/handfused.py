@@ -1,68 +1,114 @@
 """A hand-fused reference: the paper's multi-phase fluid pass (Eqs 8, 9, 11 with the renormalised
-Gaussian) written once as a single numba kernel, against which the composed scheme is timed."""
+Gaussian) written once as a single numba kernel, against which the composed scheme is timed.
 
+Written the way one would by hand for speed, independently of sphkit's executor: every formula
+inlined, each unordered pair visited once over a half stencil of cells with both directions
+evaluated from one kernel gradient, rows in bands of ``reach`` cells run in parallel (even bands,
+then odd). ``free_slip`` leaves the viscous term out against wall particles (the dam-break scenes).
+"""
+
+import numba
 import numpy as np
 from numba import njit, prange
 
 from sphkit.jit import FASTMATH
 
 
-def make_handfused(h, alpha, gravity):
+def make_handfused(h, alpha, gravity, free_slip=False):
     E9 = float(np.exp(-9.0))
     sig = 1.0 / (np.pi * (1.0 - 10.0 * E9)) / h**2
-    sigd = sig / h
-    inv_h = 1.0 / h
+    fac = -2.0 * sig / h**2  # (dW/dr)/r = fac exp(-r^2/h^2)
+    inv_h2 = 1.0 / h**2
     ah, eps2 = alpha * h, (0.01 * h) ** 2
     r2max = (3.0 * h) ** 2
     gx, gz = float(gravity[0]), float(gravity[1])
+    wall_visc = 0.0 if free_slip else 1.0
 
-    @njit(parallel=True, fastmath=FASTMATH, error_model="numpy")
-    def fluid_pass(pos, vel, rho, p, mass, c, kind, drho, acc, start, order, cell, ncx, ncz, reach):
+    @njit(parallel=True, fastmath=FASTMATH, error_model="numpy", boundscheck=False)
+    def fluid_pass(pos, vel, rho, p, mass, c, kind, drho, acc, start, order, ncx, ncz, reach):
         n = pos.shape[0]
         for i in prange(n):
-            if kind[i] != 0:
-                continue
-            xi, zi = pos[i, 0], pos[i, 1]
-            ui, wi = vel[i, 0], vel[i, 1]
-            rho_i, p_i, c_i = rho[i], p[i], c[i]
-            inv_rho_i = 1.0 / rho_i
-            ci = cell[i]
-            cz0 = ci // ncx
-            cx0 = ci - cz0 * ncx
-            lo_x = max(cx0 - reach, 0)
-            hi_x = min(cx0 + reach, ncx - 1)
-            sd = 0.0
-            sx = 0.0
-            sz = 0.0
-            for cz in range(max(cz0 - reach, 0), min(cz0 + reach + 1, ncz)):
-                row = cz * ncx
-                for k in range(start[row + lo_x], start[row + hi_x + 1]):
-                    j = order[k]
-                    rx = xi - pos[j, 0]
-                    rz = zi - pos[j, 1]
-                    r2 = rx * rx + rz * rz
-                    if r2 >= r2max or r2 == 0.0:
-                        continue
-                    r = np.sqrt(r2)
-                    q = r * inv_h
-                    f = sigd * (-2.0 * q * np.exp(-q * q)) / r
-                    gwx = f * rx
-                    gwz = f * rz
-                    dvx = ui - vel[j, 0]
-                    dvz = wi - vel[j, 1]
-                    vj = mass[j] / rho[j]
-                    sd += rho_i * (dvx * gwx + dvz * gwz) * vj
-                    vr = dvx * rx + dvz * rz
-                    s = -(p_i + p[j]) * inv_rho_i * vj + ah * mass[j] * (c_i + c[j]) / (rho_i + rho[j]) * vr / (r2 + eps2)
-                    sx += s * gwx
-                    sz += s * gwz
-            drho[i] = sd
-            acc[i, 0] = sx + gx
-            acc[i, 1] = sz + gz
+            if kind[i] == 0:
+                drho[i] = 0.0
+                acc[i, 0] = 0.0
+                acc[i, 1] = 0.0
+        nb = (ncz + reach - 1) // reach
+        old = numba.set_parallel_chunksize(1)
+        for parity in range(2):
+            for bb in prange((nb - parity + 1) // 2):
+                band = 2 * bb + parity
+                for cz in range(band * reach, min(band * reach + reach, ncz)):
+                    for cx in range(ncx):
+                        cc = cz * ncx + cx
+                        lo_x = max(cx - reach, 0)
+                        hi_x = min(cx + reach, ncx - 1)
+                        for ka in range(start[cc], start[cc + 1]):
+                            a = order[ka]
+                            fa = kind[a] == 0
+                            xa = pos[a, 0]
+                            za = pos[a, 1]
+                            ua = vel[a, 0]
+                            wa = vel[a, 1]
+                            rho_a = rho[a]
+                            p_a = p[a]
+                            c_a = c[a]
+                            m_a = mass[a]
+                            v_a = m_a / rho_a
+                            sd = 0.0
+                            sx = 0.0
+                            sz = 0.0
+                            for dz in range(reach + 1):
+                                rowz = cz + dz
+                                if rowz >= ncz:
+                                    break
+                                row = rowz * ncx
+                                k0 = ka + 1 if dz == 0 else start[row + lo_x]
+                                for kb in range(k0, start[row + hi_x + 1]):
+                                    b = order[kb]
+                                    fb = kind[b] == 0
+                                    if not (fa or fb):
+                                        continue
+                                    rx = xa - pos[b, 0]
+                                    rz = za - pos[b, 1]
+                                    r2 = rx * rx + rz * rz
+                                    if r2 >= r2max or r2 == 0.0:
+                                        continue
+                                    f = fac * np.exp(-r2 * inv_h2)
+                                    gwx = f * rx
+                                    gwz = f * rz
+                                    dvx = ua - vel[b, 0]
+                                    dvz = wa - vel[b, 1]
+                                    rho_b = rho[b]
+                                    m_b = mass[b]
+                                    v_b = m_b / rho_b
+                                    dvg = dvx * gwx + dvz * gwz
+                                    pp = p_a + p[b]
+                                    vis = ah * (c_a + c[b]) * (dvx * rx + dvz * rz) / ((rho_a + rho_b) * (r2 + eps2))
+                                    if not (fa and fb):
+                                        vis *= wall_visc
+                                    if fa:
+                                        sd += rho_a * dvg * v_b
+                                        s = -pp / rho_a * v_b + vis * m_b
+                                        sx += s * gwx
+                                        sz += s * gwz
+                                    if fb:
+                                        drho[b] += rho_b * dvg * v_a
+                                        s = pp / rho_b * v_a - vis * m_a
+                                        acc[b, 0] += s * gwx
+                                        acc[b, 1] += s * gwz
+                            if fa:
+                                drho[a] += sd
+                                acc[a, 0] += sx
+                                acc[a, 1] += sz
+        numba.set_parallel_chunksize(old)
+        for i in prange(n):
+            if kind[i] == 0:
+                acc[i, 0] += gx
+                acc[i, 1] += gz
 
     return fluid_pass
 
 
 def run_handfused(solver, fn):
     p, g = solver.particles, solver.grid
-    fn(p.pos, p.vel, p.rho, p.p, p.mass, p.c, p.kind, p.drho, p.acc, g.start, g.order, g.cell, g.ncx, g.ncz, g.reach)
+    fn(p.pos, p.vel, p.rho, p.p, p.mass, p.c, p.kind, p.drho, p.acc, g.start, g.order, g.ncx, g.ncz, g.reach)

@@ -67,6 +67,8 @@ def run_case(label, name, over, steps, warmup, handfused=False):
     p = solver.particles
     for _ in range(warmup):
         solver.step()
+    solver.apply_filter()  # compile the filter and the health scan before timing
+    solver.check()
     solver.timers.clear()
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -82,6 +84,7 @@ def run_case(label, name, over, steps, warmup, handfused=False):
         "pair_interactions_per_s": pairs * evals * steps / wall,
         "ms_per_step": {k: 1e3 * v / steps for k, v in solver.timers.items()},
         "build_s": build, "dt": solver.dt,
+        "peak_rss_MB_so_far": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
     if handfused:
         row.update(_handfused_ratio(solver))
@@ -99,7 +102,8 @@ def _handfused_ratio(solver, reps=20):
     finally:
         sys.path.pop(0)
     visc = solver.scheme.viscosity
-    fn = make_handfused(solver.h, visc.alpha_for(solver.h, solver.phases[solver.wall_phase].c0), solver.gravity)
+    fn = make_handfused(solver.h, visc.alpha_for(solver.h, solver.phases[solver.wall_phase].c0), solver.gravity,
+                        free_slip=getattr(visc, "walls", "no-slip") == "free-slip")
     p = solver.particles
     d = p.data()
     solver.grid.bin(p.pos)

@@ -12,7 +12,7 @@ KIND_NAMES = {FLUID: "fluid", WALL: "wall", BODY: "body"}
 #: The arrays handed to every compiled pass (a numba-friendly namedtuple).
 ParticleData = namedtuple(
     "ParticleData",
-    ["pos", "vel", "acc", "rho", "drho", "p", "mass", "c", "kind", "phase", "bacc", "body", "tmp", "ids"],
+    ["pos", "vel", "acc", "rho", "drho", "p", "mass", "c", "kind", "phase", "bacc", "body", "tmp", "ids", "sums"],
 )
 
 _FLOAT_VEC = ("pos", "vel", "acc", "bacc")
@@ -38,6 +38,7 @@ class Particles:
             setattr(self, name, np.zeros(n, dtype=dt))
         self.body[:] = -1
         self.ids[:] = np.arange(n)
+        self.sums = np.zeros((n, 3))  # scratch of the symmetric pair loops (not state: never saved or sorted)
 
     ARRAYS = _FLOAT_VEC + _FLOAT + tuple(_INT)
 

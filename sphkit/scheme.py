@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .executor import kind_mask, make_interaction, make_particle_pass, make_phase_select
+from .executor import kind_mask, make_interaction, make_particle_pass, make_phase_select, make_symmetric_interaction
 from .particles import BODY, FLUID, WALL
 
 DEFAULTS = dict(
@@ -45,6 +45,7 @@ class CompiledScheme:
     eos_pass: object
     wall_pass: object
     fluid_pass: object
+    fluid_pass_gather: object  # the same sums by a gather loop over every ordered pair (tests, benchmarks)
     filter_pass: object
     filter_copy: object
     body_pass: object
@@ -125,6 +126,31 @@ class Scheme:
             return drho, ax + vx, az + vz
 
         @jit
+        def fluid_pair_both(a, b, rx, rz, r, d):
+            # a fluid-fluid pair in both directions, sharing the kernel gradient (grad_b W = -grad_a W)
+            r2 = rx * rx + rz * rz
+            f = grad_factor(r2)
+            gwx = f * rx
+            gwz = f * rz
+            dvx = d.vel[a, 0] - d.vel[b, 0]
+            dvz = d.vel[a, 1] - d.vel[b, 1]
+            rho_a = d.rho[a]
+            rho_b = d.rho[b]
+            m_a = d.mass[a]
+            m_b = d.mass[b]
+            p_a = d.p[a]
+            p_b = d.p[b]
+            c_a = d.c[a]
+            c_b = d.c[b]
+            dra = continuity(rho_a, rho_b, m_a, m_b, dvx, dvz, gwx, gwz)
+            drb = continuity(rho_b, rho_a, m_b, m_a, -dvx, -dvz, -gwx, -gwz)
+            ax, az = momentum(p_a, p_b, rho_a, rho_b, m_a, m_b, gwx, gwz)
+            bx, bz = momentum(p_b, p_a, rho_b, rho_a, m_b, m_a, -gwx, -gwz)
+            vax, vaz = visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_a, rho_b, c_a, c_b, m_a, m_b)
+            vbx, vbz = visc(-dvx, -dvz, -rx, -rz, r2, -gwx, -gwz, rho_b, rho_a, c_b, c_a, m_b, m_a)
+            return dra, ax + vax, az + vaz, drb, bx + vbx, bz + vbz
+
+        @jit
         def fluid_finalize(i, s0, s1, s2, d):
             d.drho[i] = s0
             d.acc[i, 0] = s1 + gx
@@ -153,7 +179,8 @@ class Scheme:
             dwdr=dwdr,
             eos_pass=make_particle_pass(eos_fn, fluid),
             wall_pass=make_interaction(bpair, bfin, solid, fluid),
-            fluid_pass=make_interaction(fluid_pair, fluid_finalize, fluid, fluid | solid),
+            fluid_pass=make_symmetric_interaction(fluid_pair, fluid_pair_both, fluid_finalize, fluid, fluid | solid),
+            fluid_pass_gather=make_interaction(fluid_pair, fluid_finalize, fluid, fluid | solid),
             filter_pass=make_interaction(fpair, ffin, fluid, fluid | (solid if self.filter.includes_walls else 0),
                                          include_self=True),
             filter_copy=make_particle_pass(copy_tmp, fluid),

@@ -1,0 +1,58 @@
+"""The executors: the symmetric pair loop (half stencil, both directions, banded threads) gives
+the gather loop's sums, and its result does not depend on the number of threads."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sphkit.particles import FLUID
+from sphkit.scene import load_scene
+
+
+@pytest.mark.parametrize("name,over", [
+    ("dam-break", {"dx": 0.05}),                      # two phases, walls (free-slip viscosity)
+    ("sinking-box", {"dx": 0.1}),                     # two phases, walls and a body (no-slip)
+    ("dam-break-single", {"dx": 0.05, "scheme.kernel": "wendland-c2"}),
+])
+def test_symmetric_fluid_pass_equals_gather(name, over):
+    s = load_scene(name, {"output.dir": "unused", **over}).build()
+    rng = np.random.default_rng(0)
+    p = s.particles
+    fl = p.kind == FLUID
+    p.vel[fl] += 0.1 * rng.standard_normal((fl.sum(), 2))  # a non-trivial velocity field
+    p.pos[fl] += 0.05 * s.dx * rng.standard_normal((fl.sum(), 2))
+    d = p.data()
+    s.grid.bin(p.pos)
+    g = s.grid.data()
+    s.c.eos_pass(d)
+    s.c.wall_pass(d, g)
+    s.c.fluid_pass_gather(d, g)
+    acc, drho = p.acc[fl].copy(), p.drho[fl].copy()
+    p.acc[fl] = np.nan
+    p.drho[fl] = np.nan
+    s.c.fluid_pass(d, g)
+    np.testing.assert_allclose(p.acc[fl], acc, rtol=0, atol=1e-11 * np.abs(acc).max())
+    np.testing.assert_allclose(p.drho[fl], drho, rtol=0, atol=1e-11 * np.abs(drho).max())
+
+
+SCRIPT = """
+import numpy as np, hashlib
+from sphkit.scene import load_scene
+s = load_scene("dam-break", {"dx": 0.05, "output.dir": "unused"}).build()
+for _ in range(30):
+    s.step()
+p = s.particles
+print(hashlib.sha256(p.pos.tobytes() + p.vel.tobytes() + p.rho.tobytes()).hexdigest())
+"""
+
+
+def test_results_do_not_depend_on_thread_count():
+    out = []
+    for threads in ("1", "2"):
+        r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600,
+                           env={**__import__("os").environ, "NUMBA_NUM_THREADS": threads})
+        assert r.returncode == 0, r.stderr
+        out.append(r.stdout.strip())
+    assert out[0] == out[1]
