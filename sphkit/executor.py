@@ -105,7 +105,6 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
         ncx = g.ncx
         ncz = g.ncz
         nb = (ncz + reach - 1) // reach
-        old = numba.set_parallel_chunksize(1)
         for parity in range(2):
             for b in prange((nb - parity + 1) // 2):
                 band = 2 * b + parity
@@ -166,12 +165,26 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
                             sums[a, 0] += s0
                             sums[a, 1] += s1
                             sums[a, 2] += s2
-        numba.set_parallel_chunksize(old)
         for i in prange(n):
             if (tmask >> d.kind[i]) & 1:
                 finalize(i, sums[i, 0], sums[i, 1], sums[i, 2], d)
 
-    return run
+    return _Banded(run)
+
+
+class _Banded:
+    """Calls a banded loop with numba's chunk size 1: bands are handed to threads one at a time
+    (set here, not inside the compiled loop, which would keep it out of the disk cache)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, *args):
+        old = numba.set_parallel_chunksize(1)
+        try:
+            return self.fn(*args)
+        finally:
+            numba.set_parallel_chunksize(old)
 
 
 def make_particle_pass(fn, targets: int):

@@ -1,0 +1,48 @@
+"""The disk cache of compiled passes: a stable key across processes, a changed key for changed
+code or captured values, and a second process that loads instead of compiling, with the same result."""
+
+import os
+import subprocess
+import sys
+
+from sphkit.jit import fingerprint
+
+SCRIPT = """
+import hashlib, sys
+from sphkit.scene import load_scene
+from sphkit.jit import fingerprint
+s = load_scene("dam-break-single", {"dx": 0.06, "output.dir": "unused"}).build()
+for _ in range(25):
+    s.step()
+p = s.particles
+run = s.c.fluid_pass.fn
+print(fingerprint(run.py_func), sum(run.stats.cache_hits.values()),
+      hashlib.sha256(p.pos.tobytes() + p.rho.tobytes()).hexdigest())
+"""
+
+
+def _run(env):
+    r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "NUMBA_NUM_THREADS": "1", **env})
+    assert r.returncode == 0, r.stderr
+    return r.stdout.split()
+
+
+def test_second_process_loads_the_cache_with_the_same_result(tmp_path):
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    fp1, hits1, res1 = _run({**env, "PYTHONHASHSEED": "1"})
+    fp2, hits2, res2 = _run({**env, "PYTHONHASHSEED": "2"})  # another hash seed: sets order differently
+    fp3, hits3, res3 = _run({"SPHKIT_CACHE": "0"})
+    assert fp1 == fp2 == fp3
+    assert int(hits2) >= 1  # the fluid pass came from the cache
+    assert int(hits3) == 0
+    assert res1 == res2 == res3
+
+
+def test_fingerprint_changes_with_captured_values_and_methods(registry):
+    k = registry.create("kernel", "renormalized-gaussian")
+    a, b = k.make_gradient(0.01), k.make_gradient(0.02)
+    assert fingerprint(a.py_func) != fingerprint(b.py_func)
+    assert fingerprint(a.py_func) == fingerprint(k.make_gradient(0.01).py_func)
+    w = registry.create("kernel", "wendland-c2").make_gradient(0.01)
+    assert fingerprint(w.py_func) != fingerprint(a.py_func)
