@@ -4,7 +4,7 @@ Gaussian) written once as a single numba kernel, against which the composed sche
 Written the way one would by hand for speed, independently of sphkit's executor: every formula
 inlined, each unordered pair visited once over a half stencil of cells with both directions
 evaluated from one kernel gradient, rows in bands of ``reach`` cells run in parallel (even bands,
-then odd). ``free_slip`` leaves the viscous term out against wall particles (the dam-break scenes).
+then odd, dealt to the threads round-robin). ``free_slip`` leaves the viscous term out against wall particles (the dam-break scenes).
 """
 
 import numba
@@ -33,74 +33,75 @@ def make_handfused(h, alpha, gravity, free_slip=False):
                 acc[i, 0] = 0.0
                 acc[i, 1] = 0.0
         nb = (ncz + reach - 1) // reach
-        old = numba.set_parallel_chunksize(1)
+        nt = numba.get_num_threads()
         for parity in range(2):
-            for bb in prange((nb - parity + 1) // 2):
-                band = 2 * bb + parity
-                for cz in range(band * reach, min(band * reach + reach, ncz)):
-                    for cx in range(ncx):
-                        cc = cz * ncx + cx
-                        lo_x = max(cx - reach, 0)
-                        hi_x = min(cx + reach, ncx - 1)
-                        for ka in range(start[cc], start[cc + 1]):
-                            a = order[ka]
-                            fa = kind[a] == 0
-                            xa = pos[a, 0]
-                            za = pos[a, 1]
-                            ua = vel[a, 0]
-                            wa = vel[a, 1]
-                            rho_a = rho[a]
-                            p_a = p[a]
-                            c_a = c[a]
-                            m_a = mass[a]
-                            v_a = m_a / rho_a
-                            sd = 0.0
-                            sx = 0.0
-                            sz = 0.0
-                            for dz in range(reach + 1):
-                                rowz = cz + dz
-                                if rowz >= ncz:
-                                    break
-                                row = rowz * ncx
-                                k0 = ka + 1 if dz == 0 else start[row + lo_x]
-                                for kb in range(k0, start[row + hi_x + 1]):
-                                    b = order[kb]
-                                    fb = kind[b] == 0
-                                    if not (fa or fb):
-                                        continue
-                                    rx = xa - pos[b, 0]
-                                    rz = za - pos[b, 1]
-                                    r2 = rx * rx + rz * rz
-                                    if r2 >= r2max or r2 == 0.0:
-                                        continue
-                                    f = fac * np.exp(-r2 * inv_h2)
-                                    gwx = f * rx
-                                    gwz = f * rz
-                                    dvx = ua - vel[b, 0]
-                                    dvz = wa - vel[b, 1]
-                                    rho_b = rho[b]
-                                    m_b = mass[b]
-                                    v_b = m_b / rho_b
-                                    dvg = dvx * gwx + dvz * gwz
-                                    pp = p_a + p[b]
-                                    vis = ah * (c_a + c[b]) * (dvx * rx + dvz * rz) / ((rho_a + rho_b) * (r2 + eps2))
-                                    if not (fa and fb):
-                                        vis *= wall_visc
-                                    if fa:
-                                        sd += rho_a * dvg * v_b
-                                        s = -pp / rho_a * v_b + vis * m_b
-                                        sx += s * gwx
-                                        sz += s * gwz
-                                    if fb:
-                                        drho[b] += rho_b * dvg * v_a
-                                        s = pp / rho_b * v_a - vis * m_a
-                                        acc[b, 0] += s * gwx
-                                        acc[b, 1] += s * gwz
-                            if fa:
-                                drho[a] += sd
-                                acc[a, 0] += sx
-                                acc[a, 1] += sz
-        numba.set_parallel_chunksize(old)
+            nbp = (nb - parity + 1) // 2
+            for slot in prange(nt):
+                for bb in range(slot, nbp, nt):
+                    band = 2 * bb + parity
+                    for cz in range(band * reach, min(band * reach + reach, ncz)):
+                        for cx in range(ncx):
+                            cc = cz * ncx + cx
+                            lo_x = max(cx - reach, 0)
+                            hi_x = min(cx + reach, ncx - 1)
+                            for ka in range(start[cc], start[cc + 1]):
+                                a = order[ka]
+                                fa = kind[a] == 0
+                                xa = pos[a, 0]
+                                za = pos[a, 1]
+                                ua = vel[a, 0]
+                                wa = vel[a, 1]
+                                rho_a = rho[a]
+                                p_a = p[a]
+                                c_a = c[a]
+                                m_a = mass[a]
+                                v_a = m_a / rho_a
+                                sd = 0.0
+                                sx = 0.0
+                                sz = 0.0
+                                for dz in range(reach + 1):
+                                    rowz = cz + dz
+                                    if rowz >= ncz:
+                                        break
+                                    row = rowz * ncx
+                                    k0 = ka + 1 if dz == 0 else start[row + lo_x]
+                                    for kb in range(k0, start[row + hi_x + 1]):
+                                        b = order[kb]
+                                        fb = kind[b] == 0
+                                        if not (fa or fb):
+                                            continue
+                                        rx = xa - pos[b, 0]
+                                        rz = za - pos[b, 1]
+                                        r2 = rx * rx + rz * rz
+                                        if r2 >= r2max or r2 == 0.0:
+                                            continue
+                                        f = fac * np.exp(-r2 * inv_h2)
+                                        gwx = f * rx
+                                        gwz = f * rz
+                                        dvx = ua - vel[b, 0]
+                                        dvz = wa - vel[b, 1]
+                                        rho_b = rho[b]
+                                        m_b = mass[b]
+                                        v_b = m_b / rho_b
+                                        dvg = dvx * gwx + dvz * gwz
+                                        pp = p_a + p[b]
+                                        vis = ah * (c_a + c[b]) * (dvx * rx + dvz * rz) / ((rho_a + rho_b) * (r2 + eps2))
+                                        if not (fa and fb):
+                                            vis *= wall_visc
+                                        if fa:
+                                            sd += rho_a * dvg * v_b
+                                            s = -pp / rho_a * v_b + vis * m_b
+                                            sx += s * gwx
+                                            sz += s * gwz
+                                        if fb:
+                                            drho[b] += rho_b * dvg * v_a
+                                            s = pp / rho_b * v_a - vis * m_a
+                                            acc[b, 0] += s * gwx
+                                            acc[b, 1] += s * gwz
+                                if fa:
+                                    drho[a] += sd
+                                    acc[a, 0] += sx
+                                    acc[a, 1] += sz
         for i in prange(n):
             if kind[i] == 0:
                 acc[i, 0] += gx

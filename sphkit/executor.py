@@ -86,105 +86,113 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
 
     Threads: cell rows are taken in bands of ``reach`` rows; a band writes to its own rows and
     the ``reach`` rows above, so the even bands run in parallel, then the odd ones, and no
-    two threads touch the same particle. Bands are handed out one at a time (dynamic), and
-    the order of every sum is fixed by the grid alone: the result does not depend on the
-    number of threads. ``d.sums`` (n x 3) is the scratch for the sums.
+    two threads touch the same particle. Bands are dealt to the threads round-robin (a static
+    contiguous split would give one thread all the water of a single-phase tank), and the
+    order of every sum is fixed by the grid alone: the result does not depend on the number
+    of threads. ``d.sums`` (n x 3) is the scratch for the sums.
     """
     tmask, smask = int(targets), int(sources)
     any_source = smask == _ALL_KINDS
 
     @pjit
-    def run(d, g):
-        n = d.pos.shape[0]
+    def zero(d):
         sums = d.sums
-        for i in prange(n):
+        for i in prange(d.pos.shape[0]):
             sums[i, 0] = 0.0
             sums[i, 1] = 0.0
             sums[i, 2] = 0.0
+
+    @pjit
+    def finish(d):
+        sums = d.sums
+        for i in prange(d.pos.shape[0]):
+            if (tmask >> d.kind[i]) & 1:
+                finalize(i, sums[i, 0], sums[i, 1], sums[i, 2], d)
+
+    @pjit
+    def run(d, g, nt):
+        sums = d.sums
         reach = g.reach
         ncx = g.ncx
         ncz = g.ncz
         nb = (ncz + reach - 1) // reach
         for parity in range(2):
-            for b in prange((nb - parity + 1) // 2):
-                band = 2 * b + parity
-                for cz in range(band * reach, min(band * reach + reach, ncz)):
-                    for cx in range(ncx):
-                        c = cz * ncx + cx
-                        lo_x = max(cx - reach, 0)
-                        hi_x = min(cx + reach, ncx - 1)
-                        for ka in range(g.start[c], g.start[c + 1]):
-                            a = g.order[ka]
-                            ta = (tmask >> d.kind[a]) & 1
-                            sa = any_source or ((smask >> d.kind[a]) & 1)
-                            if not (ta or sa):
-                                continue
-                            xa = d.pos[a, 0]
-                            za = d.pos[a, 1]
-                            s0 = 0.0
-                            s1 = 0.0
-                            s2 = 0.0
-                            for dz in range(reach + 1):
-                                rowz = cz + dz
-                                if rowz >= ncz:
-                                    break
-                                row = rowz * ncx
-                                k0 = ka + 1 if dz == 0 else g.start[row + lo_x]
-                                for kb in range(k0, g.start[row + hi_x + 1]):
-                                    b2 = g.order[kb]
-                                    tb = (tmask >> d.kind[b2]) & 1
-                                    sb = any_source or ((smask >> d.kind[b2]) & 1)
-                                    use_a = ta and sb
-                                    use_b = tb and sa
-                                    if not (use_a or use_b):
-                                        continue
-                                    rx = xa - d.pos[b2, 0]
-                                    rz = za - d.pos[b2, 1]
-                                    r2 = rx * rx + rz * rz
-                                    if r2 >= g.r2max or r2 == 0.0:
-                                        continue
-                                    r = np.sqrt(r2)
-                                    if use_a and use_b:
-                                        a0, a1, a2, b0, b1, b3 = pair_both(a, b2, rx, rz, r, d)
-                                        s0 += a0
-                                        s1 += a1
-                                        s2 += a2
-                                        sums[b2, 0] += b0
-                                        sums[b2, 1] += b1
-                                        sums[b2, 2] += b3
-                                    elif use_a:
-                                        a0, a1, a2 = pair(a, b2, rx, rz, r, d)
-                                        s0 += a0
-                                        s1 += a1
-                                        s2 += a2
-                                    else:
-                                        b0, b1, b3 = pair(b2, a, -rx, -rz, r, d)
-                                        sums[b2, 0] += b0
-                                        sums[b2, 1] += b1
-                                        sums[b2, 2] += b3
-                            sums[a, 0] += s0
-                            sums[a, 1] += s1
-                            sums[a, 2] += s2
-        for i in prange(n):
-            if (tmask >> d.kind[i]) & 1:
-                finalize(i, sums[i, 0], sums[i, 1], sums[i, 2], d)
+            nbp = (nb - parity + 1) // 2
+            for slot in prange(nt):  # band b goes to slot b % nt: balanced where fluid fills only part
+                for b in range(slot, nbp, nt):
+                    band = 2 * b + parity
+                    for cz in range(band * reach, min(band * reach + reach, ncz)):
+                        for cx in range(ncx):
+                            c = cz * ncx + cx
+                            lo_x = max(cx - reach, 0)
+                            hi_x = min(cx + reach, ncx - 1)
+                            for ka in range(g.start[c], g.start[c + 1]):
+                                a = g.order[ka]
+                                ta = (tmask >> d.kind[a]) & 1
+                                sa = any_source or ((smask >> d.kind[a]) & 1)
+                                if not (ta or sa):
+                                    continue
+                                xa = d.pos[a, 0]
+                                za = d.pos[a, 1]
+                                s0 = 0.0
+                                s1 = 0.0
+                                s2 = 0.0
+                                for dz in range(reach + 1):
+                                    rowz = cz + dz
+                                    if rowz >= ncz:
+                                        break
+                                    row = rowz * ncx
+                                    k0 = ka + 1 if dz == 0 else g.start[row + lo_x]
+                                    for kb in range(k0, g.start[row + hi_x + 1]):
+                                        b2 = g.order[kb]
+                                        tb = (tmask >> d.kind[b2]) & 1
+                                        sb = any_source or ((smask >> d.kind[b2]) & 1)
+                                        use_a = ta and sb
+                                        use_b = tb and sa
+                                        if not (use_a or use_b):
+                                            continue
+                                        rx = xa - d.pos[b2, 0]
+                                        rz = za - d.pos[b2, 1]
+                                        r2 = rx * rx + rz * rz
+                                        if r2 >= g.r2max or r2 == 0.0:
+                                            continue
+                                        r = np.sqrt(r2)
+                                        if use_a and use_b:
+                                            a0, a1, a2, b0, b1, b3 = pair_both(a, b2, rx, rz, r, d)
+                                            s0 += a0
+                                            s1 += a1
+                                            s2 += a2
+                                            sums[b2, 0] += b0
+                                            sums[b2, 1] += b1
+                                            sums[b2, 2] += b3
+                                        elif use_a:
+                                            a0, a1, a2 = pair(a, b2, rx, rz, r, d)
+                                            s0 += a0
+                                            s1 += a1
+                                            s2 += a2
+                                        else:
+                                            b0, b1, b3 = pair(b2, a, -rx, -rz, r, d)
+                                            sums[b2, 0] += b0
+                                            sums[b2, 1] += b1
+                                            sums[b2, 2] += b3
+                                sums[a, 0] += s0
+                                sums[a, 1] += s1
+                                sums[a, 2] += s2
 
-    return _Banded(run)
+    return _Banded(zero, run, finish)
 
 
 class _Banded:
-    """Calls a banded loop with numba's chunk size 1: bands are handed to threads one at a time
-    (set here, not inside the compiled loop, which would keep it out of the disk cache)."""
+    """Zeroes the sums, runs the banded loop over ``numba.get_num_threads()`` slots (passed in: read
+    inside the compiled loop it would keep the loop out of the disk cache), then finalizes."""
 
-    def __init__(self, fn):
-        self.fn = fn
+    def __init__(self, zero, fn, finish):
+        self.zero, self.fn, self.finish = zero, fn, finish
 
-    def __call__(self, *args):
-        old = numba.set_parallel_chunksize(1)
-        try:
-            return self.fn(*args)
-        finally:
-            numba.set_parallel_chunksize(old)
+    def __call__(self, d, g):
+        self.zero(d)
+        self.fn(d, g, numba.get_num_threads())
+        self.finish(d)
 
 
 def make_particle_pass(fn, targets: int):
