@@ -59,7 +59,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
     for r in resolutions:
         for v in variants:
             d = out / f"{v}-res{r}"
-            if not (d / "summary.json").exists() or not json.loads((d / "summary.json").read_text()).get("ok"):
+            if _needs_run(d):
                 resume = (d / "checkpoint.npz").exists()
                 scene = scene_for(v, r, tstar_end, d)
                 run_scene(scene, progress=progress, resume=resume)
@@ -69,12 +69,31 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                    "wall_s": st["wall_s"], "particle_steps_per_s": st["particle_steps_per_s"]}
             for ts in (1.0, 2.0):
                 row[f"dz_t{ts:g}"], row[f"theta_deg_t{ts:g}"] = at(runs[(v, r)], ts)
+            row["t_end_star"] = float(runs[(v, r)]["time"][-1] / T_SCALE)
+            row["stopped_by"] = (st.get("error") or "")[:60]
             table.append(row)
+    for r0, r1 in zip(resolutions, resolutions[1:]):  # the convergence figure
+        for v in variants:
+            a = next(t for t in table if t["variant"] == v and t["resolution"] == r0)
+            b = next(t for t in table if t["variant"] == v and t["resolution"] == r1)
+            print(f"convergence {v} l/{r0} -> l/{r1}: " + ", ".join(
+                f"{k} {b[k] - a[k]:+.4g}" for k in ("dz_t1", "theta_deg_t1", "dz_t2", "theta_deg_t2")))
     _charts(out, runs)
     (out / "metrics.json").write_text(json.dumps(table, indent=1))
     for row in table:
         print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
     return table
+
+
+def _needs_run(d: Path) -> bool:
+    """Run (or resume) unless a summary says the run finished or a health check stopped it (a box
+    resting on the floor stops the run by the density check; running it again would stop there again).
+    A run stopped by a signal resumes from its checkpoint."""
+    f = d / "summary.json"
+    if not f.exists():
+        return True
+    st = json.loads(f.read_text())
+    return not (st.get("ok") or (st.get("error") or "").startswith("health check"))
 
 
 def _charts(out, runs):
