@@ -117,7 +117,10 @@ def _charts(out, runs):
     for (v, r), s in sorted(runs.items()):
         ax.plot(s["x"], s["z"], label=f"{v} l/{r}")
     ax.set(xlabel="x_G [m]", ylabel="z_G [m]", title="trajectory of G (Fig. 8-like)")
-    ax.set_aspect("equal")
+    xs = np.concatenate([s["x"] for s in runs.values()]) if runs else np.zeros(1)
+    half = max(0.5 * L, 0.6 * (xs.max() - xs.min()))
+    ax.set_xlim(0.5 * (xs.max() + xs.min()) - half, 0.5 * (xs.max() + xs.min()) + half)
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "fig8_trajectory.png", dpi=120)
