@@ -1,0 +1,34 @@
+"""The sinking-box validation's bookkeeping: finished runs (or runs a health check stopped, as when the
+box lands on the floor) are not run again; the table, the convergence line and the charts come from their files."""
+
+import json
+
+import numpy as np
+
+from sphkit.validation import sinking_box as sb
+
+
+def _fake_run(d, scale, ok, error=None):
+    d.mkdir(parents=True)
+    t = np.linspace(0.0, 2.5 * sb.T_SCALE, 51)
+    z = 3.0 - scale * 0.5 * t**2 / sb.T_SCALE**2
+    theta = -scale * np.radians(40.0) * t / sb.T_SCALE
+    rows = ["time,body,x,z,vx,vz,theta,omega,Fx,Fz,T"]
+    rows += [f"{a},0,2.25,{b},0,0,{c},0,0,0,0" for a, b, c in zip(t, z, theta)]
+    (d / "bodies.csv").write_text("\n".join(rows) + "\n")
+    (d / "summary.json").write_text(json.dumps({"particles": 10, "steps": 50, "wall_s": 1.0,
+                                                "particle_steps_per_s": 500.0, "ok": ok, "error": error}))
+
+
+def test_existing_runs_are_charted_not_rerun(tmp_path, capsys):
+    _fake_run(tmp_path / "single-res25", 1.0, ok=False, error="health check 'density' failed at step 50")
+    _fake_run(tmp_path / "single-res50", 1.1, ok=True)
+    table = sb.validate([25, 50], ["single"], out=tmp_path, progress=False)
+    assert [r["resolution"] for r in table] == [25, 50]
+    assert np.isclose(table[0]["dz_t1"], -0.5) and np.isclose(table[1]["dz_t1"], -0.55)
+    assert np.isclose(table[1]["theta_deg_t2"], -88.0)
+    assert table[0]["stopped_by"].startswith("health check")
+    out = capsys.readouterr().out
+    assert "convergence single l/25 -> l/50: dz_t1 -0.05" in out
+    assert (tmp_path / "fig6_motions.png").stat().st_size > 0 and (tmp_path / "fig8_trajectory.png").exists()
+    assert sb._needs_run(tmp_path / "single-res100")  # no summary: must run
