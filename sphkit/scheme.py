@@ -106,11 +106,8 @@ class Scheme:
             d.p[i] = p_of(d.phase[i], d.rho[i])
 
         @jit
-        def fluid_pair(i, j, rx, rz, r, d):
-            r2 = rx * rx + rz * rz  # r itself is not needed (the executor's sqrt is dead code here)
-            f = grad_factor(r2)
-            gwx = f * rx
-            gwz = f * rz
+        def pair_terms(i, j, rx, rz, r2, gwx, gwz, d):
+            # continuity, momentum and viscosity on i from j, given grad_i W_ij
             dvx = d.vel[i, 0] - d.vel[j, 0]
             dvz = d.vel[i, 1] - d.vel[j, 1]
             rho_i = d.rho[i]
@@ -126,29 +123,21 @@ class Scheme:
             return drho, ax + vx, az + vz
 
         @jit
+        def fluid_pair(i, j, rx, rz, r, d):
+            r2 = rx * rx + rz * rz  # r itself is not needed (the executor's sqrt is dead code here)
+            f = grad_factor(r2)
+            return pair_terms(i, j, rx, rz, r2, f * rx, f * rz, d)
+
+        @jit
         def fluid_pair_both(a, b, rx, rz, r, d):
-            # a fluid-fluid pair in both directions, sharing the kernel gradient (grad_b W = -grad_a W)
+            # a pair in both directions, sharing the kernel gradient (grad_b W = -grad_a W)
             r2 = rx * rx + rz * rz
             f = grad_factor(r2)
             gwx = f * rx
             gwz = f * rz
-            dvx = d.vel[a, 0] - d.vel[b, 0]
-            dvz = d.vel[a, 1] - d.vel[b, 1]
-            rho_a = d.rho[a]
-            rho_b = d.rho[b]
-            m_a = d.mass[a]
-            m_b = d.mass[b]
-            p_a = d.p[a]
-            p_b = d.p[b]
-            c_a = d.c[a]
-            c_b = d.c[b]
-            dra = continuity(rho_a, rho_b, m_a, m_b, dvx, dvz, gwx, gwz)
-            drb = continuity(rho_b, rho_a, m_b, m_a, -dvx, -dvz, -gwx, -gwz)
-            ax, az = momentum(p_a, p_b, rho_a, rho_b, m_a, m_b, gwx, gwz)
-            bx, bz = momentum(p_b, p_a, rho_b, rho_a, m_b, m_a, -gwx, -gwz)
-            vax, vaz = visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_a, rho_b, c_a, c_b, m_a, m_b)
-            vbx, vbz = visc(-dvx, -dvz, -rx, -rz, r2, -gwx, -gwz, rho_b, rho_a, c_b, c_a, m_b, m_a)
-            return dra, ax + vax, az + vaz, drb, bx + vbx, bz + vbz
+            da, axa, aza = pair_terms(a, b, rx, rz, r2, gwx, gwz, d)
+            db, axb, azb = pair_terms(b, a, -rx, -rz, r2, -gwx, -gwz, d)
+            return da, axa, aza, db, axb, azb
 
         @jit
         def fluid_finalize(i, s0, s1, s2, d):
