@@ -12,6 +12,7 @@ def sphkit_register(registry):
         boundary_dynamic_crespo2007 as bdc,
         eos_linear_morris1997 as el,
         eos_tait_cohesion_nugent2000 as et,
+        filter_mls_colagrossi2003 as fm,
         filter_shepard_colagrossi2003 as fs,
         formulation_density_monaghan1992 as fd,
         formulation_volume_colagrossi2003 as fv,
@@ -41,6 +42,7 @@ def sphkit_register(registry):
     registry.add_boundary(bdc.DynamicCrespo)
     registry.add_filter(fs.Shepard)
     registry.add_filter(fs.NoFilter)
+    registry.add_filter(fm.MovingLeastSquares)
     registry.add_integrator(ipc.PredictorCorrector)
     registry.add_integrator(iv.VerletKDK)
     registry.add_initial_pressure(ih.Hydrostatic)

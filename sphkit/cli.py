@@ -162,7 +162,8 @@ def main(argv=None) -> int:
     v = sub.add_parser("validate", help="validation cases against published data")
     v.add_argument("case", choices=["dam-break", "sinking-box"])
     v.add_argument("--resolution", type=int, nargs="+", help="h_w/dx (default 40) or l/dx (default 25)")
-    v.add_argument("--variants", help="dam-break: single,multi,multi-noshepard; sinking-box: single,multi")
+    v.add_argument("--variants", help="dam-break: single,multi,multi-noshepard (default) or multi-mls; "
+                                      "sinking-box: single,multi")
     v.add_argument("--tstar", type=float, help="end time in t* (dam break 7, box 2.5)")
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")

@@ -282,10 +282,17 @@ class DensityFilter(Method):
         """Whether wall and body particles are neighbours in the filter's sums."""
         return False
 
-    @abstractmethod
     def make(self, w):
         """Return ``(pair, finalize)`` for a pass over fluid particles (self included) that writes
-        the new density into ``d.tmp``."""
+        the new density into ``d.tmp``. A filter overrides this or :meth:`make_passes`."""
+        raise NotImplementedError(f"{type(self).__name__}: override make(w) or make_passes(w, h)")
+
+    def make_passes(self, w, h: float):
+        """The filter as a sequence of ``(pair, finalize)`` passes, run in order over fluid particles
+        (self included); the last writes the new density into ``d.tmp``. Earlier passes may keep
+        per-particle results in the scratch ``d.sums`` (n x 3). ``h`` is the smoothing length [m].
+        Default: the one pass of :meth:`make`."""
+        return [self.make(w)]
 
 
 # --------------------------------------------------------------------------- integrator

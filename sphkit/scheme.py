@@ -46,7 +46,7 @@ class CompiledScheme:
     wall_pass: object
     fluid_pass: object
     fluid_pass_gather: object  # the same sums by a gather loop over every ordered pair (tests, benchmarks)
-    filter_pass: object
+    filter_passes: tuple
     filter_copy: object
     body_pass: object
 
@@ -161,7 +161,6 @@ class Scheme:
             d.rho[i] = d.tmp[i]
 
         bpair, bfin = self.boundary.make(w, dwdr, phases[wall_phase], gravity, h)
-        fpair, ffin = self.filter.make(w)
         fluid, solid = kind_mask(FLUID), kind_mask(WALL, BODY)
         return CompiledScheme(
             w=w,
@@ -170,8 +169,9 @@ class Scheme:
             wall_pass=make_interaction(bpair, bfin, solid, fluid),
             fluid_pass=make_symmetric_interaction(fluid_pair, fluid_pair_both, fluid_finalize, fluid, fluid | solid),
             fluid_pass_gather=make_interaction(fluid_pair, fluid_finalize, fluid, fluid | solid),
-            filter_pass=make_interaction(fpair, ffin, fluid, fluid | (solid if self.filter.includes_walls else 0),
-                                         include_self=True),
+            filter_passes=tuple(make_interaction(fpair, ffin, fluid,
+                                                 fluid | (solid if self.filter.includes_walls else 0), include_self=True)
+                                for fpair, ffin in self.filter.make_passes(w, h)),
             filter_copy=make_particle_pass(copy_tmp, fluid),
             body_pass=make_interaction(reaction_pair, reaction_finalize, kind_mask(BODY), fluid),
         )

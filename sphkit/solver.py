@@ -178,7 +178,9 @@ class Solver:
         t0 = time.perf_counter()
         d = self.particles.data()
         self.grid.bin(self.particles.pos)
-        self.c.filter_pass(d, self.grid.data())
+        g = self.grid.data()
+        for run in self.c.filter_passes:
+            run(d, g)
         self.c.filter_copy(d)
         self.timers["filter"] += time.perf_counter() - t0
 

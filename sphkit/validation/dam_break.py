@@ -25,6 +25,8 @@ VARIANTS = {
     "single": ("dam-break-single", {}),
     "multi": ("dam-break", {}),
     "multi-noshepard": ("dam-break", {"scheme.filter": "none"}),
+    # not in the paper: a first-order (MLS) filter in place of Shepard (plugins/filter_mls_colagrossi2003.py)
+    "multi-mls": ("dam-break", {"scheme.filter": {"name": "mls", "every": 20}}),
 }
 
 

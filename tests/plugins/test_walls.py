@@ -79,6 +79,14 @@ def test_shepard_filter_near_walls(include_walls, tol):
     assert abs(ratio - 1) < tol
 
 
+def test_mls_filter_near_walls():
+    """The first-order filter keeps hydrostatics next to the floor without counting the walls."""
+    s = tank(False, 0.01, filt={"name": "mls", "every": 20})
+    ratio = run_and_sample(s, 0.5, 0.1)
+    print(f"MLS: floor pressure ratio = {ratio:.4f}")
+    assert abs(ratio - 1) < 0.02
+
+
 def test_two_phase_tank_at_rest():
     # Without the density filter: with Shepard every 20 steps the floor pressure drifts
     # +3 to +4% over 0.1-0.4 s (see docs/validation.md); that is reported, not hidden here.

@@ -1,0 +1,73 @@
+"""Density filters: the compiled MLS filter equals its numpy reference; MLS keeps a linear density field
+exactly where the stencil is one-sided (Shepard does not); in a two-phase tank at rest, filtered every
+20 steps, the bottom water row stays put with MLS and sinks with Shepard (the failure that stopped the
+multi-phase dam break, docs/validation.md)."""
+
+import numpy as np
+import pytest
+
+from sphkit.particles import FLUID
+from sphkit.scene import load_scene
+
+from test_walls import tank  # tests/plugins is on sys.path (pytest rootdir import)
+
+
+def filtered_scene(filt):
+    s = load_scene("dam-break", {"dx": 0.05, "output.dir": "unused", "scheme.filter": filt}).build()
+    return s
+
+
+def test_mls_compiled_equals_numpy_reference():
+    s = filtered_scene({"name": "mls", "every": 20})
+    p = s.particles
+    rng = np.random.default_rng(1)
+    fl = p.kind == FLUID
+    p.pos[fl] += 0.1 * s.dx * rng.standard_normal((fl.sum(), 2))
+    p.rho[fl] *= 1.0 + 0.01 * rng.standard_normal(fl.sum())
+    pos, mass, rho, phase = p.pos[fl].copy(), p.mass[fl].copy(), p.rho[fl].copy(), p.phase[fl].copy()
+    s.apply_filter()
+    kernel = s.scheme.kernel
+    ref = s.scheme.filter.reference_np(pos, mass, rho, phase, lambda r: kernel.w_np(r, s.h), s.h)
+    np.testing.assert_allclose(p.rho[fl], ref, rtol=1e-12)
+    assert np.abs(p.rho[fl] / rho - 1).max() > 1e-3  # the filter did change the densities
+
+
+@pytest.mark.parametrize("name", ["mls", "shepard"])
+def test_linear_density_next_to_the_floor(name):
+    """rho = rho0 (1 + 0.01 (H - z)/H) in the water column (a hydrostatic-like, linear field)."""
+    s = filtered_scene({"name": name, "every": 20})
+    p = s.particles
+    w = (p.kind == FLUID) & (p.phase == 0)
+    exact = 1000.0 * (1.0 + 0.01 * (0.6 - p.pos[:, 1]) / 0.6)
+    p.rho[w] = exact[w]
+    s.apply_filter()
+    err = p.rho[w] / exact[w] - 1.0
+    bottom = w & (p.pos[:, 1] < s.dx)
+    interior = w & (p.pos[:, 1] > 3 * s.h) & (p.pos[:, 1] < 0.6 - 3 * s.h) & (p.pos[:, 0] > 3 * s.h) \
+        & (p.pos[:, 0] < 1.2 - 3 * s.h)
+    e_bottom = (p.rho[bottom] / exact[bottom] - 1.0).mean()
+    print(f"{name}: max |error| {np.abs(err).max():.2e}, bottom-row mean error {e_bottom:+.2e}")
+    if name == "mls":
+        assert np.abs(err).max() < 1e-10  # first order: exact for a linear field, one-sided stencils too
+    else:
+        assert np.abs(p.rho[interior] / exact[interior] - 1.0).max() < 1e-5  # full stencil: second-order error only
+        assert e_bottom < -1e-4  # one-sided: the stencil's mean density, above the particle, is lower
+
+
+def bottom_row_drift(filt, T):
+    s = tank(True, 0.01, filt=filt)
+    p = s.particles
+    w = (p.kind == FLUID) & (p.phase == 0)
+    z0 = p.pos[w, 1].min()
+    ids = p.ids[w & (p.pos[:, 1] < z0 + 1e-9)]
+    for _ in range(s.n_steps(T)):
+        s.step()
+    return (p.pos[np.isin(p.ids, ids), 1].mean() - z0) / s.dx
+
+
+def test_two_phase_tank_bottom_row_with_mls_and_shepard():
+    mls = bottom_row_drift({"name": "mls", "every": 20}, 0.05)
+    shepard = bottom_row_drift({"name": "shepard", "every": 20}, 0.05)
+    print(f"bottom-row drift after 0.05 s (dx): MLS {mls:+.4f}, Shepard {shepard:+.4f}")
+    assert abs(mls) < 0.03
+    assert shepard < -0.05  # the known failure, kept visible: a test fails if it quietly changes
