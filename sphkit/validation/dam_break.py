@@ -20,6 +20,15 @@ T_SCALE = math.sqrt(H_W / G)  # t* = t / T_SCALE
 P_SCALE = 1000.0 * G * H_W  # p* = p / (rho g h_w)
 #: published experimental figures at P1 (Buchner 2002 via ../shared/refdata SOURCE.md)
 EXP_ONSET, EXP_PEAK1, EXP_PEAK2 = 2.49, 0.69, 0.88
+#: P1's centre (NOTES.md: 0.267 h_w) and the sensor's size (90 mm)
+P1_Z, SENSOR = 0.267 * H_W, 0.09
+#: the second placement, "P1t": the patch's top at 0.267 h_w (centre 0.115 m), as TrixiParticles places the sensor
+#: for the experimental curve in the reference data (SOURCE.md: "the top of the sensor is placed at the centre of
+#: the experimental sensor, following Greco/Adami"). Reported beside P1, never in its place.
+P1T_Z = P1_Z - SENSOR / 2
+#: De Courcy et al. (2024), incompressible delta-SPH, same tank, sensor P4 at 0.1642 m: a numerical reference at
+#: (nearly) P1's height (SOURCE.md)
+DECOURCY_P4_Z = 0.1642
 
 VARIANTS = {
     "single": ("dam-break-single", {}),
@@ -39,8 +48,10 @@ def scene_for(variant, resolution, tstar_end, out):
             "output.probe_every": 0.01 * T_SCALE, **extra}
     scene = load_scene(name, over)
     x_wall = scene.domain.max[0]
-    # the sensor: 90 mm across, centred 0.267 h_w above the floor on the downstream wall
-    scene.probes = [type(scene.probes[0])(name="P1", position=(x_wall, 0.267 * H_W), size=0.09, phase="water")]
+    # the sensor: 90 mm across, centred 0.267 h_w above the floor on the downstream wall (and P1t, see above)
+    probe = type(scene.probes[0])
+    scene.probes = [probe(name="P1", position=(x_wall, P1_Z), size=SENSOR, phase="water"),
+                    probe(name="P1t", position=(x_wall, P1T_Z), size=SENSOR, phase="water")]
     return scene
 
 
@@ -107,7 +118,8 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
     stats = solver.stats(wall)
     stats.update(build_s=build, variant=variant, resolution=resolution, ok=error is None, error=error)
     rows = np.array(probes.rows)
-    lines = ["tstar,p1_star"] + [f"{t / T_SCALE:.6f},{v / P_SCALE:.6f}" for t, v in rows]
+    lines = ["tstar,p1_star,p1t_star"] + [f"{r[0] / T_SCALE:.6f},{r[1] / P_SCALE:.6f},{r[2] / P_SCALE:.6f}"
+                                          for r in rows]
     atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
     energy.write_csv(out / "energy.csv")
     np.savez_compressed(out / "snapshots.npz", **{f"t{w}": v for w, v in snaps.items()})
@@ -127,6 +139,26 @@ def experiment(refdata=None):
     names, data = rd.read_table(rd.path("zhou1999_buchner2002_dambreak", "exp_pressure_sensor_P1.csv",
                                         explicit=refdata))
     return data[:, 0], data[:, 1]
+
+
+def decourcy_p4(refdata=None):
+    """De Courcy et al. (2024) at their sensor P4, z = 0.1642 m: (t*, p*) sorted by time."""
+    from .. import refdata as rd
+
+    _, data = rd.read_table(rd.path("zhou1999_buchner2002_dambreak", "decourcy2024_pressure_P4.csv",
+                                    explicit=refdata))
+    data = data[np.argsort(data[:, 0], kind="stable")]
+    return data[:, 0], data[:, 1]
+
+
+def rms_against(t, p, ref, lo=2.0, hi=7.0):
+    """RMS of p - ref over the reference's samples in [lo, hi] (and within the run)."""
+    t, p = np.asarray(t), np.asarray(p)
+    ok = np.isfinite(p)
+    t, p = t[ok], p[ok]
+    tr, pr = ref
+    sel = (tr >= lo) & (tr <= hi) & (tr <= t.max()) & (tr >= t.min())
+    return float(np.sqrt(np.mean((np.interp(tr[sel], t, p) - pr[sel]) ** 2))) if sel.any() else float("nan")
 
 
 def metrics(t, p, exp=None, energy_eps=None):
@@ -163,32 +195,42 @@ def metrics(t, p, exp=None, energy_eps=None):
 
 
 def load_run(out: Path):
-    d = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1)
+    """(t*, P1, t* of energy, eps, stats, P1t); P1t is NaN for runs written before it existed."""
+    d = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1, ndmin=2)
     with open(out / "energy.csv") as f:
         cols = f.readline().strip().split(",")
     e = np.loadtxt(out / "energy.csv", delimiter=",", skiprows=1)
-    return d[:, 0], d[:, 1], e[:, 0] / T_SCALE, e[:, cols.index("eps")], json.loads((out / "stats.json").read_text())
+    p1t = d[:, 2] if d.shape[1] > 2 else np.full(len(d), np.nan)
+    return d[:, 0], d[:, 1], e[:, 0] / T_SCALE, e[:, cols.index("eps")], \
+        json.loads((out / "stats.json").read_text()), p1t
 
 
 # --------------------------------------------------------------------------- charts
-def charts(res_dir: Path, resolution, runs: dict, exp):
+def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    if exp is not None:
-        ax.plot(exp[0], exp[1], "ko", ms=3, label="experiment (Buchner 2002)")
-    for v, (t, p, *_rest) in runs.items():
-        ax.plot(t, p, label=f"sphkit {v}")
-    ax.set(xlabel="t (g/h_w)^0.5", ylabel="p / (rho g h_w)", xlim=(0, max(7.0, 0)), title=f"P1, h_w/dx = {resolution}")
-    ax.legend()
+    fig, axs = plt.subplots(2, 1, figsize=(8, 8), sharex=True)
+    for a, col, z in ((axs[0], 1, P1_Z), (axs[1], 5, P1T_Z)):
+        if exp is not None:
+            a.plot(exp[0], exp[1], "ko", ms=3, label="experiment (Buchner 2002)")
+        if dc is not None and col == 1:
+            a.plot(dc[0], dc[1], "k--", lw=1, label=f"De Courcy 2024, delta-SPH, z = {DECOURCY_P4_Z} m")
+        for v, run in runs.items():
+            if np.isfinite(run[col]).any():
+                a.plot(run[0], run[col], label=f"sphkit {v}")
+        name = "P1" if col == 1 else "P1t"
+        a.set(ylabel="p / (rho g h_w) (clipped at 2)", xlim=(0, 7.0), ylim=(-0.5, 2.0),
+              title=f"{name}: 90 mm patch centred {z:.3f} m above the floor, h_w/dx = {resolution}")
+        a.legend(fontsize=8)
+    axs[1].set_xlabel("t (g/h_w)^0.5")
     fig.tight_layout()
     fig.savefig(res_dir / "fig3_pressure_P1.png", dpi=120)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 4))
-    for v, (t, p, te, eps, st) in runs.items():
+    for v, (t, p, te, eps, st, _) in runs.items():
         ax.plot(te, eps, label=v)
     ax.set(xlabel="t (g/h_w)^0.5", ylabel="eps (Eq. 20)", title=f"energy, h_w/dx = {resolution}")
     ax.legend()
@@ -226,6 +268,11 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
     except rd.RefDataMissing as e:
         print(f"note: {e}\n      metrics against the experiment are left out.")
         exp = None
+    try:
+        dc = decourcy_p4(refdata)
+    except rd.RefDataMissing as e:
+        print(f"note: {e}\n      the RMS against De Courcy et al. (2024) is left out.")
+        dc = None
     plan = []
     for r in resolutions:
         for v in variants:
@@ -243,9 +290,14 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             if not (d / "stats.json").exists():
                 run_variant(v, r, tstar_end, d, progress=progress)
             runs[v] = load_run(d)
-        charts(res_dir, r, runs, exp)
-        for v, (t, p, te, eps, st) in runs.items():
+        charts(res_dir, r, runs, exp, dc)
+        for v, (t, p, te, eps, st, p1t) in runs.items():
             m = metrics(t, p, exp, energy_eps=float(np.interp(min(7.0, te[-1]), te, eps)))
+            if dc is not None:
+                m["rms_dc_2_7"] = rms_against(t, p, dc)
+            if np.isfinite(p1t).any():
+                m.update({f"p1t_{k}": val for k, val in metrics(t, p1t, exp).items()
+                          if k in ("onset", "peak1", "peak1_t", "peak2", "peak2_t", "rms_2_7")})
             m.update(variant=v, resolution=r, particles=st["particles"], steps=st["steps"], wall_s=st["wall_s"],
                      particle_steps_per_s=st["particle_steps_per_s"], tstar_end=float(t[-1]),
                      error=st.get("error"))
@@ -258,7 +310,8 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
 
 def print_table(table):
     cols = ["resolution", "variant", "particles", "steps", "wall_s", "particle_steps_per_s", "onset", "peak1",
-            "peak1_t", "peak2", "peak2_t", "rms_2_7", "eps_end"]
+            "peak1_t", "peak2", "peak2_t", "rms_2_7", "rms_dc_2_7", "eps_end", "p1t_peak1", "p1t_peak2",
+            "p1t_rms_2_7"]
     print(" ".join(f"{c[:12]:>12s}" for c in cols))
     for m in table:
         cells = []
@@ -266,4 +319,5 @@ def print_table(table):
             v = m.get(c, float("nan"))
             cells.append(f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{str(v):>12s}")
         print(" ".join(cells))
-    print(f"experiment: onset {EXP_ONSET}, first peak {EXP_PEAK1}, second peak {EXP_PEAK2} (SOURCE.md)")
+    print(f"experiment: onset {EXP_ONSET}, first peak {EXP_PEAK1}, second peak {EXP_PEAK2} (SOURCE.md); "
+          f"rms_dc: P1 against De Courcy et al. 2024 at z = {DECOURCY_P4_Z} m; p1t_*: the patch centred {P1T_Z:.3f} m")
