@@ -112,7 +112,7 @@ def cmd_validate(args) -> int:
             return 2
         sinking_box.validate(args.resolution or [25], variants, tstar_end=args.tstar or 2.5,
                              out=args.out or "out/validate-sinking-box", progress=not args.quiet,
-                             dry_run=args.dry_run)
+                             dry_run=args.dry_run, max_cost=args.max_cost)
         return 0
     from .validation import dam_break
 
@@ -128,7 +128,7 @@ def cmd_validate(args) -> int:
     if args.resolution is None:
         args.resolution = [40]
     dam_break.validate(args.resolution, variants, tstar_end=args.tstar, out=args.out, refdata=args.refdata,
-                       progress=not args.quiet, dry_run=args.dry_run)
+                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost)
     return 0
 
 
@@ -168,6 +168,8 @@ def main(argv=None) -> int:
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")
     v.add_argument("--dry-run", action="store_true", help="print the cost estimate only")
+    v.add_argument("--max-cost", type=float, metavar="PARTICLE_STEPS",
+                   help="do not start (or continue) a run costing more than this; chart and list the rest")
     v.add_argument("-q", "--quiet", action="store_true")
     v.set_defaults(fn=cmd_validate)
     b = sub.add_parser("bench", help="throughput of the standard scenes (measures, never asserts)")

@@ -62,10 +62,17 @@ def estimate(variant, resolution, tstar_end):
     return scene_for(variant, resolution, tstar_end, tempfile.gettempdir()).cost()
 
 
-def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
+def run_variant(variant, resolution, tstar_end, out: Path, progress=False, checkpoint_minutes=10.0):
+    """Run one variant into ``out``; continue from ``out/checkpoint.npz`` when a previous run left one
+    (killed, or stopped by a signal) and wrote no ``stats.json``. Probe, energy and snapshot data are
+    written with every checkpoint (every ``checkpoint_minutes`` of wall time), so nothing computed is lost."""
+    import signal
+
     from ..diagnostics import EnergyMonitor
     from ..output import VTUSeries, atomic_write_text
     from ..probes import ProbeSet
+    from ..runner import CHECKPOINT, read_checkpoint, write_checkpoint
+    from ..solver import SimulationError
 
     out.mkdir(parents=True, exist_ok=True)
     scene = scene_for(variant, resolution, tstar_end, out)
@@ -77,53 +84,93 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False):
     series = VTUSeries(out)
     every_probe = max(1, int(round(scene.output.probe_every / solver.dt)))
     every_vtu = max(1, int(round(scene.output.every / solver.dt)))
-    probes.sample(solver)
-    energy.sample(solver)
-    series.write(solver.time, solver.particles)
-    snaps = {}
+    ckpt, eref = out / CHECKPOINT, out / "energy_reference.npz"
+    snaps, wall_before = {}, 0.0
+    if ckpt.exists():
+        st = read_checkpoint(ckpt)
+        solver.load_state(st)
+        probes.rows, energy.rows = st["probe_rows"], st["energy_rows"]
+        series.entries = [tuple(e) for e in st["series"]]
+        wall_before = st["wall_s"]
+        with np.load(eref) as z:  # the energy budget's reference (initial) state
+            energy.e_init, energy.z_ref, energy.ek0, energy.ep0 = z["e_init"], float(z["z_ref"]), \
+                float(z["ek0"]), float(z["ep0"])
+        if (out / "snapshots.npz").exists():
+            with np.load(out / "snapshots.npz") as z:
+                snaps = {float(k[1:]): z[k] for k in z.files}
+        print(f"{variant} h_w/dx={resolution}: resumed from {ckpt} at step {solver.step_count}, "
+              f"t* = {solver.time / T_SCALE:.3f}")
+    else:
+        np.savez(eref, e_init=energy.e_init, z_ref=energy.z_ref, ek0=energy.ek0, ep0=energy.ep0)
+        probes.sample(solver)
+        energy.sample(solver)
+        series.write(solver.time, solver.particles)
     want = [1.74, 2.75, 5.87, 6.75]  # the instants of the paper's Fig. 2
+    n = solver.step_count + solver.n_steps(scene.end_time)  # the last step's number
     bar = None
-    n = solver.n_steps(scene.end_time)
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n, desc=f"{variant} h_w/dx={resolution}", unit="step", mininterval=2.0)
-    from ..solver import SimulationError
+        bar = tqdm(total=n, initial=solver.step_count, desc=f"{variant} h_w/dx={resolution}", unit="step",
+                   mininterval=2.0)
 
-    t0 = time.perf_counter()
+    def write_data():
+        rows = np.array(probes.rows)
+        lines = ["tstar,p1_star,p1t_star"] + [f"{r[0] / T_SCALE:.6f},{r[1] / P_SCALE:.6f},{r[2] / P_SCALE:.6f}"
+                                              for r in rows]
+        atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
+        energy.write_csv(out / "energy.csv")
+        np.savez_compressed(out / "snapshots.npz", **{f"t{w}": v for w, v in snaps.items()})
+
+    def checkpoint(wall):
+        write_data()
+        write_checkpoint(ckpt, solver, {"probe_rows": probes.rows, "energy_rows": energy.rows,
+                                        "series": series.entries, "wall_s": wall})
+
+    stop = []
+    old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+           for sig in (signal.SIGINT, signal.SIGTERM)}
+    t0 = last = time.perf_counter()
     error = None
-    for _ in range(n):
-        try:
-            solver.step()
-        except SimulationError as e:  # keep what was computed, say why it stopped
-            error = str(e)
-            print(f"\n{variant} h_w/dx={resolution} stopped: {e}")
-            series.write(solver.time, solver.particles)
-            break
-        k = solver.step_count
-        if k % every_probe == 0:
-            probes.sample(solver)
-            energy.sample(solver)
-        if k % every_vtu == 0:
-            series.write(solver.time, solver.particles)
-        ts = solver.time / T_SCALE
-        for w in want:
-            if w not in snaps and ts >= w:
-                snaps[w] = _snapshot_arrays(solver)
+    try:
+        while solver.step_count < n and not stop:
+            try:
+                solver.step()
+            except SimulationError as e:  # keep what was computed, say why it stopped
+                error = str(e)
+                print(f"\n{variant} h_w/dx={resolution} stopped: {e}")
+                series.write(solver.time, solver.particles)
+                break
+            k = solver.step_count
+            if k % every_probe == 0:
+                probes.sample(solver)
+                energy.sample(solver)
+            if k % every_vtu == 0:
+                series.write(solver.time, solver.particles)
+            ts = solver.time / T_SCALE
+            for w in want:
+                if w not in snaps and ts >= w:
+                    snaps[w] = _snapshot_arrays(solver)
+            if bar is not None:
+                bar.update(1)
+            if checkpoint_minutes and time.perf_counter() - last > 60.0 * checkpoint_minutes:
+                checkpoint(wall_before + time.perf_counter() - t0)
+                last = time.perf_counter()
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
         if bar is not None:
-            bar.update(1)
-    wall = time.perf_counter() - t0
-    if bar is not None:
-        bar.close()
+            bar.close()
+    wall = wall_before + time.perf_counter() - t0
+    if stop:
+        checkpoint(wall)
+        raise KeyboardInterrupt(f"{variant} h_w/dx={resolution} stopped by signal at step {solver.step_count}; "
+                                f"the same command continues it from {ckpt}")
     stats = solver.stats(wall)
     stats.update(build_s=build, variant=variant, resolution=resolution, ok=error is None, error=error)
-    rows = np.array(probes.rows)
-    lines = ["tstar,p1_star,p1t_star"] + [f"{r[0] / T_SCALE:.6f},{r[1] / P_SCALE:.6f},{r[2] / P_SCALE:.6f}"
-                                          for r in rows]
-    atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
-    energy.write_csv(out / "energy.csv")
-    np.savez_compressed(out / "snapshots.npz", **{f"t{w}": v for w, v in snaps.items()})
+    write_data()
     atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))
+    ckpt.unlink(missing_ok=True)
     return stats
 
 
@@ -237,8 +284,9 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
     fig.tight_layout()
     fig.savefig(res_dir / "fig4_energy.png", dpi=120)
     plt.close(fig)
-    snap = res_dir / "multi" / "snapshots.npz"
-    if snap.exists():
+    snap = next((res_dir / v / "snapshots.npz" for v in ("multi", "multi-mls", "multi-noshepard")
+                 if (res_dir / v / "snapshots.npz").exists() and v in runs), None)
+    if snap is not None:
         z = np.load(snap)
         keys = sorted(z.files, key=lambda k: float(k[1:]))
         if keys:
@@ -258,8 +306,21 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
             plt.close(fig)
 
 
+#: throughput used to turn a skipped run's cost into hours: the multi-phase dam break at h_w/dx = 120 on the
+#: 2-core dev machine with 2 threads (`sphkit bench`, docs/performance.md)
+REFERENCE_RATE = 2.24e6
+
+
+def skip_note(cost, max_cost):
+    return (f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {cost / REFERENCE_RATE / 3600:.1f} h "
+            f"at {REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
+
+
 def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break", refdata=None, progress=True,
-             dry_run=False):
+             dry_run=False, max_cost=None):
+    """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is.
+    A run costing more than ``max_cost`` particle-steps that has not finished is skipped and listed with
+    its estimated time."""
     from .. import refdata as rd
 
     out = Path(out)
@@ -281,15 +342,22 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
     if dry_run:
         return plan
-    table = []
+    table, skipped = [], []
+    cost = {(r, v): n * steps for r, v, n, steps in plan}
     for r in resolutions:
         res_dir = out / f"res{r}"
         runs = {}
         for v in variants:
             d = res_dir / v
             if not (d / "stats.json").exists():
+                if max_cost and cost[(r, v)] > max_cost:
+                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost)})
+                    continue
                 run_variant(v, r, tstar_end, d, progress=progress)
             runs[v] = load_run(d)
+        if not runs:
+            continue
+        res_dir.mkdir(parents=True, exist_ok=True)
         charts(res_dir, r, runs, exp, dc)
         for v, (t, p, te, eps, st, p1t) in runs.items():
             m = metrics(t, p, exp, energy_eps=float(np.interp(min(7.0, te[-1]), te, eps)))
@@ -303,9 +371,11 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
                      error=st.get("error"))
             table.append(m)
     (out).mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(table, indent=1))
+    (out / "metrics.json").write_text(json.dumps(table + skipped, indent=1))
     print_table(table)
-    return table
+    for m in skipped:
+        print(f"{m['variant']} h_w/dx = {m['resolution']}: {m['not_run']}")
+    return table + skipped
 
 
 def print_table(table):

@@ -45,21 +45,32 @@ def at(series, tstar):
     return float(np.interp(tstar, t, dz)), float(np.degrees(np.interp(tstar, t, series["theta"])))
 
 
-def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box", progress=True, dry_run=False):
+def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box", progress=True, dry_run=False,
+             max_cost=None):
+    """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is. A run
+    costing more than ``max_cost`` particle-steps is not started (or continued); if an earlier session left
+    part of it, that part is charted and tabulated (``stopped_by`` says so)."""
     from ..runner import run_scene
+    from .dam_break import skip_note
 
     out = Path(out)
+    cost = {}
     for r in resolutions:
         for v in variants:
             n, steps = estimate(v, r, tstar_end)
+            cost[(v, r)] = n * steps
             print(f"plan: {v:7s} l/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
     if dry_run:
         return None
-    runs, table = {}, []
+    runs, table, skipped = {}, [], []
     for r in resolutions:
         for v in variants:
             d = out / f"{v}-res{r}"
-            if _needs_run(d):
+            if _needs_run(d) and max_cost and cost[(v, r)] > max_cost:
+                skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(v, r)], max_cost)})
+                if not (d / "summary.json").exists():
+                    continue
+            elif _needs_run(d):
                 resume = (d / "checkpoint.npz").exists()
                 scene = scene_for(v, r, tstar_end, d)
                 run_scene(scene, progress=progress, resume=resume)
@@ -74,15 +85,20 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
             table.append(row)
     for r0, r1 in zip(resolutions, resolutions[1:]):  # the convergence figure
         for v in variants:
-            a = next(t for t in table if t["variant"] == v and t["resolution"] == r0)
-            b = next(t for t in table if t["variant"] == v and t["resolution"] == r1)
+            a = next((t for t in table if t["variant"] == v and t["resolution"] == r0), None)
+            b = next((t for t in table if t["variant"] == v and t["resolution"] == r1), None)
+            if a is None or b is None:
+                continue
             print(f"convergence {v} l/{r0} -> l/{r1}: " + ", ".join(
                 f"{k} {b[k] - a[k]:+.4g}" for k in ("dz_t1", "theta_deg_t1", "dz_t2", "theta_deg_t2")))
     _charts(out, runs)
-    (out / "metrics.json").write_text(json.dumps(table, indent=1))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(table + skipped, indent=1))
     for row in table:
         print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
-    return table
+    for m in skipped:
+        print(f"{m['variant']} l/dx = {m['resolution']}: {m['not_run']}")
+    return table + skipped
 
 
 def _needs_run(d: Path) -> bool:

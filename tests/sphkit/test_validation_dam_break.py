@@ -23,3 +23,34 @@ def test_coarse_dam_break_onset_and_pressure_after_impact(tmp_path):
     after = (t > m["onset"] + 0.1) & (t <= 3.0)
     assert np.nanmean(p[after]) > 0.05  # water stays on the wall (pressure positive after impact)
     assert np.all(np.isnan(p[t < 2.0]) | (np.abs(p[t < 2.0]) < 1e-12))  # nothing at the probe before the front
+
+
+def test_interrupted_run_continues_from_its_checkpoint(tmp_path, monkeypatch):
+    """A run stopped by a signal writes its checkpoint; the same call continues it, and the result equals
+    that of an uninterrupted run (probe series and energy budget)."""
+    import os
+    import signal
+
+    import pytest
+
+    from sphkit.solver import Solver
+
+    whole = db.run_variant("single", 10, 1.0, tmp_path / "whole")
+    step = Solver.step
+
+    def step_then_interrupt(self):
+        step(self)
+        if self.step_count == 400:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(Solver, "step", step_then_interrupt)
+    with pytest.raises(KeyboardInterrupt, match="continues it"):
+        db.run_variant("single", 10, 1.0, tmp_path / "cut")
+    assert (tmp_path / "cut" / "checkpoint.npz").exists() and not (tmp_path / "cut" / "stats.json").exists()
+    monkeypatch.setattr(Solver, "step", step)
+    cut = db.run_variant("single", 10, 1.0, tmp_path / "cut")
+    assert cut["steps"] == whole["steps"] and not (tmp_path / "cut" / "checkpoint.npz").exists()
+    for name in ("probe_P1.csv", "energy.csv"):
+        a = np.genfromtxt(tmp_path / "whole" / name, delimiter=",", skip_header=1)
+        b = np.genfromtxt(tmp_path / "cut" / name, delimiter=",", skip_header=1)
+        np.testing.assert_array_equal(a, b)

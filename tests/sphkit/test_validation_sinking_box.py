@@ -32,3 +32,23 @@ def test_existing_runs_are_charted_not_rerun(tmp_path, capsys):
     assert "convergence single l/25 -> l/50: dz_t1 -0.05" in out
     assert (tmp_path / "fig6_motions.png").stat().st_size > 0 and (tmp_path / "fig8_trajectory.png").exists()
     assert sb._needs_run(tmp_path / "single-res100")  # no summary: must run
+
+
+def test_runs_over_the_cost_limit_are_listed_not_started(tmp_path, capsys):
+    """One command charts every run there is: the l/25 pair exists, the l/50 multi-phase run costs more than
+    --max-cost and is listed with its estimate instead of being started; a part left by an earlier session
+    (a summary written when a signal stopped it) is charted."""
+    _fake_run(tmp_path / "single-res25", 1.0, ok=True)
+    _fake_run(tmp_path / "multi-res25", 0.9, ok=True)
+    _fake_run(tmp_path / "single-res50", 1.1, ok=True)
+    table = sb.validate([25, 50], ["single", "multi"], out=tmp_path, progress=False, max_cost=1e9)
+    done = [(r["variant"], r["resolution"]) for r in table if "not_run" not in r]
+    skipped = [r for r in table if "not_run" in r]
+    assert done == [("single", 25), ("multi", 25), ("single", 50)]
+    assert [(r["variant"], r["resolution"]) for r in skipped] == [("multi", 50)]
+    assert "not run (est." in skipped[0]["not_run"] and not (tmp_path / "multi-res50").exists()
+    assert "multi l/dx = 50: " in capsys.readouterr().out
+    _fake_run(tmp_path / "multi-res50", 0.95, ok=False, error="stopped by signal SIGTERM at step 20")
+    table = sb.validate([25, 50], ["single", "multi"], out=tmp_path, progress=False, max_cost=1e9)
+    part = next(r for r in table if r["variant"] == "multi" and r["resolution"] == 50 and "not_run" not in r)
+    assert part["stopped_by"].startswith("stopped by signal")
