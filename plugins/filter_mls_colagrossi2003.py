@@ -29,7 +29,8 @@ class MovingLeastSquares(DensityFilter):
     reference = "Colagrossi & Landrini 2003, Eqs 19-21"
     min_det: float = Field(1e-3, gt=0.0, lt=1.0,
                            description="fall back to Shepard where det A (moments scaled by h) is below this "
-                                       "[-]; a full Gaussian stencil gives 0.25, a wall-side one ~0.01")
+                                       "[-]; on a lattice (Gaussian, h = 1.33 dx) a full stencil gives 0.25, "
+                                       "a wall row 0.040, a corner 0.0065, a layer two rows thick 0.019, one row 0")
 
     def make_passes(self, w, h):
         inv_h = 1.0 / h
