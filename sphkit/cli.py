@@ -128,7 +128,8 @@ def cmd_validate(args) -> int:
     if args.resolution is None:
         args.resolution = [40]
     dam_break.validate(args.resolution, variants, tstar_end=args.tstar, out=args.out, refdata=args.refdata,
-                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost)
+                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost,
+                       overrides=_parse_set(args.set))
     return 0
 
 
@@ -170,6 +171,8 @@ def main(argv=None) -> int:
     v.add_argument("--dry-run", action="store_true", help="print the cost estimate only")
     v.add_argument("--max-cost", type=float, metavar="PARTICLE_STEPS",
                    help="do not start (or continue) a run costing more than this; chart and list the rest")
+    v.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="dam-break: override a scene field in every run (e.g. cfl=0.2); use its own --out")
     v.add_argument("-q", "--quiet", action="store_true")
     v.set_defaults(fn=cmd_validate)
     b = sub.add_parser("bench", help="throughput of the standard scenes (measures, never asserts)")

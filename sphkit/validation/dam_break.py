@@ -39,13 +39,13 @@ VARIANTS = {
 }
 
 
-def scene_for(variant, resolution, tstar_end, out):
+def scene_for(variant, resolution, tstar_end, out, overrides=None):
     from ..scene import load_scene
 
     name, extra = VARIANTS[variant]
     dx = H_W / resolution
     over = {"dx": dx, "end_time": tstar_end * T_SCALE, "output.dir": str(out), "output.every": 0.25 * T_SCALE,
-            "output.probe_every": 0.01 * T_SCALE, **extra}
+            "output.probe_every": 0.01 * T_SCALE, **extra, **(overrides or {})}
     scene = load_scene(name, over)
     x_wall = scene.domain.max[0]
     # the sensor: 90 mm across, centred 0.267 h_w above the floor on the downstream wall (and P1t, see above)
@@ -55,14 +55,14 @@ def scene_for(variant, resolution, tstar_end, out):
     return scene
 
 
-def estimate(variant, resolution, tstar_end):
+def estimate(variant, resolution, tstar_end, overrides=None):
     """(particles, steps) of a run, from the scene alone (no compilation)."""
     import tempfile
 
-    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir()).cost()
+    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir(), overrides).cost()
 
 
-def run_variant(variant, resolution, tstar_end, out: Path, progress=False, checkpoint_minutes=10.0):
+def run_variant(variant, resolution, tstar_end, out: Path, progress=False, checkpoint_minutes=10.0, overrides=None):
     """Run one variant into ``out``; continue from ``out/checkpoint.npz`` when a previous run left one
     (killed, or stopped by a signal) and wrote no ``stats.json``. Probe, energy and snapshot data are
     written with every checkpoint (every ``checkpoint_minutes`` of wall time), so nothing computed is lost."""
@@ -75,7 +75,7 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
     from ..solver import SimulationError
 
     out.mkdir(parents=True, exist_ok=True)
-    scene = scene_for(variant, resolution, tstar_end, out)
+    scene = scene_for(variant, resolution, tstar_end, out, overrides)
     t0 = time.perf_counter()
     solver = scene.build()
     build = time.perf_counter() - t0
@@ -317,10 +317,11 @@ def skip_note(cost, max_cost):
 
 
 def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break", refdata=None, progress=True,
-             dry_run=False, max_cost=None):
+             dry_run=False, max_cost=None, overrides=None):
     """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is.
     A run costing more than ``max_cost`` particle-steps that has not finished is skipped and listed with
-    its estimated time."""
+    its estimated time. ``overrides`` (scene fields, e.g. ``{"cfl": 0.2}``) apply to every run: give such a
+    study its own ``out``."""
     from .. import refdata as rd
 
     out = Path(out)
@@ -337,7 +338,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
     plan = []
     for r in resolutions:
         for v in variants:
-            n, steps = estimate(v, r, tstar_end)
+            n, steps = estimate(v, r, tstar_end, overrides)
             plan.append((r, v, n, steps))
             print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
     if dry_run:
@@ -353,7 +354,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
                 if max_cost and cost[(r, v)] > max_cost:
                     skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost)})
                     continue
-                run_variant(v, r, tstar_end, d, progress=progress)
+                run_variant(v, r, tstar_end, d, progress=progress, overrides=overrides)
             runs[v] = load_run(d)
         if not runs:
             continue
