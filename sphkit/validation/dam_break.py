@@ -373,10 +373,41 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             table.append(m)
     (out).mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(table + skipped, indent=1))
+    if table:
+        speed_accuracy_chart(out / "speed_accuracy.png", table)
     print_table(table)
     for m in skipped:
         print(f"{m['variant']} h_w/dx = {m['resolution']}: {m['not_run']}")
     return table + skipped
+
+
+def speed_accuracy_chart(path, table):
+    """RMS error at P1 (against the experiment, and against De Courcy et al. 2024 where read) against the run's
+    cost in particle-steps (wall time = cost / throughput; runs that share a machine have different wall
+    times for the same cost), one point per run labelled with its resolution; one colour per variant."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
+    for k, v in enumerate(sorted({m["variant"] for m in table})):
+        rows = sorted((m for m in table if m["variant"] == v), key=lambda m: m["resolution"])
+        for a, key in zip(axs, ("rms_2_7", "rms_dc_2_7")):
+            pts = [(m["particles"] * m["steps"], m[key], m["resolution"]) for m in rows
+                   if np.isfinite(m.get(key, np.nan))]
+            if pts:
+                a.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=f"C{k}", label=v)
+                for x, y, r in pts:
+                    a.annotate(str(r), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    axs[0].set(xscale="log", xlabel=f"particle-steps (1e9 = {1e9 / REFERENCE_RATE / 60:.0f} min at "
+                                    f"{REFERENCE_RATE / 1e6:.2f} M/s)", ylabel="RMS over t* in [2, 7]",
+               title="P1 against the experiment")
+    axs[1].set(xscale="log", xlabel="particle-steps", title=f"P1 against De Courcy 2024 (z = {DECOURCY_P4_Z} m)")
+    axs[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def print_table(table):
