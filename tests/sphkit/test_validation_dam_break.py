@@ -54,3 +54,26 @@ def test_interrupted_run_continues_from_its_checkpoint(tmp_path, monkeypatch):
         a = np.genfromtxt(tmp_path / "whole" / name, delimiter=",", skip_header=1)
         b = np.genfromtxt(tmp_path / "cut" / name, delimiter=",", skip_header=1)
         np.testing.assert_array_equal(a, b)
+
+
+def _fake_run(d, level):
+    d.mkdir(parents=True)
+    t = np.linspace(0.0, 7.0, 701)
+    p = np.where(t > 2.5, level, 0.0)
+    (d / "probe_P1.csv").write_text("tstar,p1_star,p1t_star\n" + "".join(f"{a},{b},{b}\n" for a, b in zip(t, p)))
+    (d / "energy.csv").write_text("time,E_total,eps\n" + "".join(f"{a * db.T_SCALE},1.0,-0.01\n" for a in t))
+    (d / "stats.json").write_text('{"particles": 100, "steps": 1000, "wall_s": 2.0, "particle_steps_per_s": 5e4}')
+
+
+def test_runs_over_the_cost_limit_are_listed_and_the_rest_charted(tmp_path, capsys):
+    _fake_run(tmp_path / "res20" / "single", 0.5)
+    _fake_run(tmp_path / "res20" / "multi", 0.6)
+    table = db.validate([20, 40], ["single", "multi"], out=tmp_path, progress=False, max_cost=1e6)
+    done = [(m["resolution"], m["variant"]) for m in table if "not_run" not in m]
+    skipped = [(m["resolution"], m["variant"]) for m in table if "not_run" in m]
+    assert done == [(20, "single"), (20, "multi")] and skipped == [(40, "single"), (40, "multi")]
+    assert not (tmp_path / "res40").exists()
+    for m in table[:2]:  # the metrics come from the runs' files
+        assert abs(m["onset"] - 2.5) < 0.011 and abs(m["peak1"] - (0.5 if m["variant"] == "single" else 0.6)) < 1e-9
+    assert (tmp_path / "res20" / "fig3_pressure_P1.png").exists() and (tmp_path / "speed_accuracy.png").exists()
+    assert "h_w/dx = 40: " in capsys.readouterr().out
