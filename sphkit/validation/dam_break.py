@@ -284,8 +284,16 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
     fig.tight_layout()
     fig.savefig(res_dir / "fig4_energy.png", dpi=120)
     plt.close(fig)
-    snap = next((res_dir / v / "snapshots.npz" for v in ("multi", "multi-mls", "multi-noshepard")
-                 if (res_dir / v / "snapshots.npz").exists() and v in runs), None)
+    def n_snaps(v):
+        f = res_dir / v / "snapshots.npz"
+        if v not in runs or not f.exists():
+            return 0
+        with np.load(f) as z:
+            return len(z.files)
+
+    # the multi-phase run with the most of Fig. 2's instants (the paper's variant first on a tie)
+    best = max(("multi", "multi-mls", "multi-noshepard"), key=n_snaps)
+    snap = res_dir / best / "snapshots.npz" if n_snaps(best) else None
     if snap is not None:
         z = np.load(snap)
         keys = sorted(z.files, key=lambda k: float(k[1:]))
@@ -300,8 +308,8 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
                 sp = np.hypot(s[air, 2], s[air, 3]) / math.sqrt(G * H_W)
                 a.scatter(s[air, 0], s[air, 1], c=sp, s=0.5, cmap="Greys", vmin=0, vmax=2, alpha=0.6)
                 a.set_aspect("equal")
-                a.set_title(f"t* = {k[1:]}: water p/(rho g h_w) (colour), air |v|/(g h_w)^0.5 (grey)", fontsize=8)
-            fig.colorbar(sc, ax=axs[:, 0].tolist(), shrink=0.6)
+                a.set_title(f"{best}, h_w/dx = {resolution}, t* = {k[1:]}", fontsize=9)
+            fig.colorbar(sc, ax=axs[:, 0].tolist(), shrink=0.6, label="water p / (rho g h_w); grey: air |v| / (g h_w)^0.5")
             fig.savefig(res_dir / "fig2_snapshots.png", dpi=110)
             plt.close(fig)
 
