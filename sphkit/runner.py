@@ -18,6 +18,8 @@ CHECKPOINT = "checkpoint.npz"
 
 def write_checkpoint(path: Path, solver, extra: dict):
     """Atomically write the solver's state (temporary file, then rename)."""
+    from .output import publish
+
     state = solver.save_state()
     arrays = {f"p_{k}": v for k, v in state.pop("particles").items()}
     meta = json.dumps({**state, **extra}, default=_json_default)
@@ -27,7 +29,7 @@ def write_checkpoint(path: Path, solver, extra: dict):
         np.savez(f, meta=np.array(meta), **arrays)
         f.flush()
         os.fsync(f.fileno())
-    os.replace(tmp, path)
+    publish(tmp, path)
 
 
 def read_checkpoint(path: Path) -> dict:

@@ -130,3 +130,15 @@ def test_sigterm_writes_a_checkpoint_and_exits_cleanly(tmp_path):
     summary = json.loads((tmp_path / "term" / "summary.json").read_text())
     assert summary["steps"] == st["step_count"] > 0
     assert probe.exists() and not list((tmp_path / "term").glob(".*.tmp"))
+
+
+def test_atomic_writes_have_plain_file_permissions(tmp_path):
+    """Written through a temporary file, outputs still get the permissions of a plain new file (mkstemp's are
+    owner-only, which hides CSVs and checkpoints from other users of a shared machine)."""
+    import os
+
+    from sphkit.output import atomic_write_text
+
+    atomic_write_text(tmp_path / "a.csv", "x\n")
+    (tmp_path / "b.csv").write_text("x\n")
+    assert os.stat(tmp_path / "a.csv").st_mode == os.stat(tmp_path / "b.csv").st_mode
