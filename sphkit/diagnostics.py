@@ -64,3 +64,41 @@ class EnergyMonitor:
         cols = list(self.rows[0])
         lines = [",".join(cols)] + [",".join(f"{r[c]:.10g}" for c in cols) for r in self.rows]
         atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+class EnergyObserver:
+    """The energy budget as a run observer (:class:`sphkit.runner.Observer`): one row every
+    ``every`` simulated seconds (rounded to whole steps; every step when None), written as
+    ``energy.csv``; the reference state (each particle's initial internal energy, E_k0, E_p0)
+    as ``energy_reference.npz``, so that a resumed run measures against the same start."""
+
+    name = "energy"
+
+    def __init__(self, every: float | None = None):
+        self.every = every
+        self.monitor = None
+
+    def _stride(self, solver):
+        return 1 if self.every is None else max(1, int(round(self.every / solver.dt)))
+
+    def start(self, run):
+        m = self.monitor = EnergyMonitor(run.solver, run.scene.used_phases)
+        np.savez(run.out / "energy_reference.npz", e_init=m.e_init, z_ref=m.z_ref, ek0=m.ek0, ep0=m.ep0)
+        m.sample(run.solver)
+
+    def resume(self, run, state):
+        m = self.monitor = EnergyMonitor(run.solver, run.scene.used_phases)
+        with np.load(run.out / "energy_reference.npz") as z:
+            m.e_init, m.z_ref, m.ek0, m.ep0 = z["e_init"], float(z["z_ref"]), float(z["ek0"]), float(z["ep0"])
+        m.rows = list(state.get("rows", []))
+
+    def after_step(self, run):
+        if run.solver.step_count % self._stride(run.solver) == 0:
+            self.monitor.sample(run.solver)
+
+    def state(self):
+        return {"rows": self.monitor.rows if self.monitor else []}
+
+    def write(self, run):
+        if self.monitor is not None:
+            self.monitor.write_csv(run.out / "energy.csv")

@@ -1,5 +1,10 @@
 """Run a scene end to end: build, step with progress, write VTU/PVD, probe CSV, checkpoints
-and a summary; resume from a checkpoint; stop cleanly on SIGINT/SIGTERM."""
+and a summary; resume from a checkpoint; stop cleanly on SIGINT/SIGTERM.
+
+What else a run records (an energy budget, snapshots for a chart) is an :class:`Observer`
+handed to :func:`run_scene`: it is fed after every step, its state goes into every checkpoint
+and comes back on resume, and its files are written with every checkpoint and at the end.
+"""
 
 from __future__ import annotations
 
@@ -51,8 +56,46 @@ def _json_default(o):
     raise TypeError(type(o))
 
 
+class Observer:
+    """Something a run feeds besides the built-in outputs. Override what you need; each hook gets
+    the :class:`Run` (``run.solver``, ``run.scene``, ``run.out``, ``run.probes``).
+
+    ``state()`` must be JSON-serialisable (it is stored in the checkpoint's metadata); large arrays
+    belong in files written by ``write()`` and read back in ``resume()``.
+    """
+
+    #: the key of this observer's state in a checkpoint (unique among a run's observers)
+    name = "observer"
+
+    def start(self, run):
+        """A fresh run, at t = 0, before the first step."""
+
+    def resume(self, run, state: dict):
+        """A continued run: ``state`` is what :meth:`state` returned when the checkpoint was written."""
+
+    def after_step(self, run):
+        """After every step."""
+
+    def state(self) -> dict:
+        return {}
+
+    def write(self, run):
+        """Write this observer's files into ``run.out`` (at every checkpoint and at the end)."""
+
+
+class Run:
+    """What an observer sees of the run it is part of."""
+
+    def __init__(self, scene, solver, out: Path, probes):
+        self.scene, self.solver, self.out, self.probes = scene, solver, out, probes
+
+
 def run_scene(scene, progress: bool = True, threads: int | None = None, png: bool | None = None,
-              resume: bool = False) -> dict:
+              resume: bool = False, observers=(), label: str | None = None,
+              continue_hint: str | None = None) -> dict:
+    """Build and run ``scene`` into ``scene.output.dir``; ``resume`` continues from its checkpoint.
+    Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
+    of this call, ``wall_s_total`` over every call that made the run (resumes included)."""
     from .output import VTUSeries, atomic_write_text, snapshot_png
     from .probes import ProbeSet
     from .solver import SimulationError
@@ -69,6 +112,16 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     p = solver.particles
     series = VTUSeries(out) if scene.output.vtu else None
     probes = ProbeSet(scene.probe_specs(), solver) if scene.probes else None
+    observers = list(observers)
+    if scene.output.energy:
+        from .diagnostics import EnergyObserver
+
+        observers.insert(0, EnergyObserver(every=scene.output.probe_every))
+    names = [o.name for o in observers]
+    if len(set(names)) != len(names):
+        raise ValueError(f"observers: names must be unique, got {names}")
+    run = Run(scene, solver, out, probes)
+    wall_before = 0.0
     every, pevery = scene.output.every, scene.output.probe_every
     sched = {"next_out": 0.0, "next_probe": 0.0}
     ckpt_path = out / CHECKPOINT
@@ -82,6 +135,9 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         if probes is not None:
             probes.rows = st["probe_rows"]
         body_rows[:] = st.get("body_rows", [])
+        wall_before = float(st.get("wall_s_total", 0.0))
+        for o in observers:
+            o.resume(run, st.get("observers", {}).get(o.name, {}))
         print(f"resumed from {ckpt_path} at step {solver.step_count}, t = {solver.time:.6g} s")
     else:
         atomic_write_text(out / "scene.json", scene.model_dump_json(indent=1))
@@ -92,7 +148,13 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
 
     def extra():
         return {"schedule": dict(sched), "series": series.entries if series else [],
-                "probe_rows": probes.rows if probes else [], "body_rows": body_rows}
+                "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
+                "wall_s_total": wall_before + time.perf_counter() - t_run,
+                "observers": {o.name: o.state() for o in observers}}
+
+    def write_observers():
+        for o in observers:
+            o.write(run)
 
     def write_bodies():
         if solver.bodies and body_rows:
@@ -120,17 +182,21 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
             for k, b in enumerate(s.bodies):
                 body_rows.append([s.time, k] + [float(v) for v in b.record().values()])
             sched["next_probe"] += pevery or 0.0
+        if not force:  # force: the outputs at t = 0 (observers take theirs in start)
+            for o in observers:
+                o.after_step(run)
         if (kevery and s.step_count % kevery == 0) or (kmin and time.perf_counter() - last_ckpt[0] > 60 * kmin):
             if probes is not None:
                 probes.write_csv(out / "probes.csv")
             write_bodies()
+            write_observers()
             checkpoint()
 
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=nsteps, unit="step", dynamic_ncols=True, mininterval=1.0)
+        bar = tqdm(total=nsteps, unit="step", dynamic_ncols=True, mininterval=1.0, desc=label)
     t_run = time.perf_counter()
     last = [t_run, solver.step_count]
 
@@ -154,6 +220,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     ok, error = True, None
     steps0 = solver.step_count
     if not resume:
+        for o in observers:
+            o.start(run)
         callback(solver, force=True)
     try:
         solver.run(scene.end_time, callback=callback, progress=tick)
@@ -173,15 +241,17 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         if probes is not None:
             probes.write_csv(out / "probes.csv")
         write_bodies()
+        write_observers()
         if ok:
             checkpoint()  # the state reached: a finished run or one stopped by a signal
     if received:
         ok, error = False, f"stopped by signal {signal.Signals(received[0]).name} at step {solver.step_count}; " \
-                           f"continue with: sphkit run --resume {out}"
+                           + (continue_hint or f"continue with: sphkit run --resume {out}")
         print(error)
     stats = solver.stats(wall)
     stats["steps_this_run"] = solver.step_count - steps0
     stats["particle_steps_per_s"] = p.n * stats["steps_this_run"] / wall if wall > 0 else float("nan")
+    stats["wall_s_total"] = wall_before + wall
     stats.update(scene=scene.name, build_s=t_build, threads=_threads(), ok=ok, error=error,
                  signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
                  warnings=[w[1] for w in solver.warnings[:20]])

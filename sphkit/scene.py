@@ -106,6 +106,8 @@ class Output(_Model):
     probe_every: float | None = Field(None, gt=0, description="simulated time between probe samples [s] "
                                                               "(default: every step)")
     vtu: bool = True
+    energy: bool = Field(False, description="write the energy budget (Eq. 20) as energy.csv, sampled like the "
+                                            "probes (sphkit.diagnostics.EnergyObserver)")
     png: bool = Field(False, description="also write a PNG snapshot (pyvista, off-screen) at the end")
     checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: by time only)")
     checkpoint_minutes: float = Field(10.0, ge=0, description="wall-clock minutes between checkpoints (0: never)")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -63,115 +62,69 @@ def estimate(variant, resolution, tstar_end, overrides=None):
 
 
 def run_variant(variant, resolution, tstar_end, out: Path, progress=False, checkpoint_minutes=10.0, overrides=None):
-    """Run one variant into ``out``; continue from ``out/checkpoint.npz`` when a previous run left one
-    (killed, or stopped by a signal) and wrote no ``stats.json``. Probe, energy and snapshot data are
-    written with every checkpoint (every ``checkpoint_minutes`` of wall time), so nothing computed is lost."""
-    import signal
-
-    from ..diagnostics import EnergyMonitor
-    from ..output import VTUSeries, atomic_write_text
-    from ..probes import ProbeSet
-    from ..runner import CHECKPOINT, read_checkpoint, write_checkpoint
-    from ..solver import SimulationError
+    """Run one variant into ``out`` (through :func:`sphkit.runner.run_scene`); continue from
+    ``out/checkpoint.npz`` when a previous run left one (killed, or stopped by a signal) and wrote no
+    ``stats.json``. Probe, energy and snapshot data are written with every checkpoint (every
+    ``checkpoint_minutes`` of wall time), so nothing computed is lost. ``stats.json``'s ``wall_s`` is the
+    wall time of every call that made the run."""
+    from ..output import atomic_write_text
+    from ..runner import CHECKPOINT, run_scene
 
     out.mkdir(parents=True, exist_ok=True)
-    scene = scene_for(variant, resolution, tstar_end, out, overrides)
-    t0 = time.perf_counter()
-    solver = scene.build()
-    build = time.perf_counter() - t0
-    probes = ProbeSet(scene.probe_specs(), solver)
-    energy = EnergyMonitor(solver, scene.used_phases)
-    series = VTUSeries(out)
-    every_probe = max(1, int(round(scene.output.probe_every / solver.dt)))
-    every_vtu = max(1, int(round(scene.output.every / solver.dt)))
-    ckpt, eref = out / CHECKPOINT, out / "energy_reference.npz"
-    snaps, wall_before = {}, 0.0
-    if ckpt.exists():
-        st = read_checkpoint(ckpt)
-        solver.load_state(st)
-        probes.rows, energy.rows = st["probe_rows"], st["energy_rows"]
-        series.entries = [tuple(e) for e in st["series"]]
-        wall_before = st["wall_s"]
-        with np.load(eref) as z:  # the energy budget's reference (initial) state
-            energy.e_init, energy.z_ref, energy.ek0, energy.ep0 = z["e_init"], float(z["z_ref"]), \
-                float(z["ek0"]), float(z["ep0"])
-        if (out / "snapshots.npz").exists():
-            with np.load(out / "snapshots.npz") as z:
-                snaps = {float(k[1:]): z[k] for k in z.files}
-        print(f"{variant} h_w/dx={resolution}: resumed from {ckpt} at step {solver.step_count}, "
-              f"t* = {solver.time / T_SCALE:.3f}")
-    else:
-        np.savez(eref, e_init=energy.e_init, z_ref=energy.z_ref, ek0=energy.ek0, ep0=energy.ep0)
-        probes.sample(solver)
-        energy.sample(solver)
-        series.write(solver.time, solver.particles)
-    want = [1.74, 2.75, 5.87, 6.75]  # the instants of the paper's Fig. 2
-    n = solver.step_count + solver.n_steps(scene.end_time)  # the last step's number
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, initial=solver.step_count, desc=f"{variant} h_w/dx={resolution}", unit="step",
-                   mininterval=2.0)
-
-    def write_data():
-        rows = np.array(probes.rows)
-        lines = ["tstar,p1_star,p1t_star"] + [f"{r[0] / T_SCALE:.6f},{r[1] / P_SCALE:.6f},{r[2] / P_SCALE:.6f}"
-                                              for r in rows]
-        atomic_write_text(out / "probe_P1.csv", "\n".join(lines) + "\n")
-        energy.write_csv(out / "energy.csv")
-        np.savez_compressed(out / "snapshots.npz", **{f"t{w}": v for w, v in snaps.items()})
-
-    def checkpoint(wall):
-        write_data()
-        write_checkpoint(ckpt, solver, {"probe_rows": probes.rows, "energy_rows": energy.rows,
-                                        "series": series.entries, "wall_s": wall})
-
-    stop = []
-    old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
-           for sig in (signal.SIGINT, signal.SIGTERM)}
-    t0 = last = time.perf_counter()
-    error = None
-    try:
-        while solver.step_count < n and not stop:
-            try:
-                solver.step()
-            except SimulationError as e:  # keep what was computed, say why it stopped
-                error = str(e)
-                print(f"\n{variant} h_w/dx={resolution} stopped: {e}")
-                series.write(solver.time, solver.particles)
-                break
-            k = solver.step_count
-            if k % every_probe == 0:
-                probes.sample(solver)
-                energy.sample(solver)
-            if k % every_vtu == 0:
-                series.write(solver.time, solver.particles)
-            ts = solver.time / T_SCALE
-            for w in want:
-                if w not in snaps and ts >= w:
-                    snaps[w] = _snapshot_arrays(solver)
-            if bar is not None:
-                bar.update(1)
-            if checkpoint_minutes and time.perf_counter() - last > 60.0 * checkpoint_minutes:
-                checkpoint(wall_before + time.perf_counter() - t0)
-                last = time.perf_counter()
-    finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
-        if bar is not None:
-            bar.close()
-    wall = wall_before + time.perf_counter() - t0
-    if stop:
-        checkpoint(wall)
-        raise KeyboardInterrupt(f"{variant} h_w/dx={resolution} stopped by signal at step {solver.step_count}; "
+    over = {"output.checkpoint_minutes": checkpoint_minutes, "output.energy": True, **(overrides or {})}
+    scene = scene_for(variant, resolution, tstar_end, out, over)
+    ckpt = out / CHECKPOINT
+    st = run_scene(scene, progress=progress, resume=ckpt.exists() and not (out / "stats.json").exists(),
+                   observers=[_DamBreakRecord()], label=f"{variant} h_w/dx={resolution}",
+                   continue_hint="the same command continues it")
+    if st["signal"]:
+        raise KeyboardInterrupt(f"{variant} h_w/dx={resolution} stopped by signal at step {st['steps']}; "
                                 f"the same command continues it from {ckpt}")
-    stats = solver.stats(wall)
-    stats.update(build_s=build, variant=variant, resolution=resolution, ok=error is None, error=error)
-    write_data()
+    wall = st["wall_s_total"]
+    stats = {**st, "wall_s": wall, "particle_steps_per_s": st["particles"] * st["steps"] / wall if wall > 0 else
+             float("nan"), "variant": variant, "resolution": resolution}
     atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))
     ckpt.unlink(missing_ok=True)
     return stats
+
+
+class _DamBreakRecord:
+    """The validation's own files (a :class:`sphkit.runner.Observer`): ``probe_P1.csv`` (P1 and P1t as
+    p/(rho g h_w) against t*) from the scene's probes, and ``snapshots.npz``, the particles at the instants
+    of the paper's Fig. 2."""
+
+    name = "dam-break"
+    WANT = (1.74, 2.75, 5.87, 6.75)  # the instants of the paper's Fig. 2 (t*)
+
+    def __init__(self):
+        self.snaps = {}
+
+    def start(self, run):
+        pass
+
+    def resume(self, run, state):
+        f = run.out / "snapshots.npz"
+        if f.exists():
+            with np.load(f) as z:
+                self.snaps = {float(k[1:]): z[k] for k in z.files}
+
+    def after_step(self, run):
+        ts = run.solver.time / T_SCALE
+        for w in self.WANT:
+            if w not in self.snaps and ts >= w:
+                self.snaps[w] = _snapshot_arrays(run.solver)
+
+    def state(self):
+        return {}
+
+    def write(self, run):
+        from ..output import atomic_write_text
+
+        rows = np.array(run.probes.rows)
+        lines = ["tstar,p1_star,p1t_star"] + [f"{r[0] / T_SCALE:.6f},{r[1] / P_SCALE:.6f},{r[2] / P_SCALE:.6f}"
+                                              for r in rows]
+        atomic_write_text(run.out / "probe_P1.csv", "\n".join(lines) + "\n")
+        np.savez_compressed(run.out / "snapshots.npz", **{f"t{w}": v for w, v in self.snaps.items()})
 
 
 def _snapshot_arrays(solver):

@@ -1,0 +1,79 @@
+"""run_scene's observers: fed every step, saved in the checkpoint, given back on resume; the energy budget
+as one of them; the wall time summed over the calls that made a run."""
+
+import json
+
+import numpy as np
+
+from sphkit.runner import Observer, read_checkpoint, run_scene
+from sphkit.scene import Scene
+
+TANK = dict(
+    name="tank", dx=0.02, end_time=0.02, domain={"min": [0, 0], "max": [0.4, 0.4]},
+    phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 14.0}}},
+    blocks=[{"phase": "water", "min": [0.0, 0.0], "max": [0.2, 0.3]}],
+)
+
+
+class Counter(Observer):
+    name = "counter"
+
+    def __init__(self):
+        self.calls = {"start": 0, "resume": 0, "write": 0}
+        self.steps = []
+
+    def start(self, run):
+        self.calls["start"] += 1
+
+    def resume(self, run, state):
+        self.calls["resume"] += 1
+        self.steps = list(state["steps"])
+
+    def after_step(self, run):
+        self.steps.append(run.solver.step_count)
+
+    def state(self):
+        return {"steps": self.steps}
+
+    def write(self, run):
+        self.calls["write"] += 1
+        (run.out / "counter.json").write_text(json.dumps(self.steps))
+
+
+def _scene(tmp_path, end_time, **output):
+    return Scene.model_validate({**TANK, "end_time": end_time,
+                                 "output": {"dir": str(tmp_path), "every": 1.0, "probe_every": 0.002, **output}})
+
+
+def test_an_observer_is_fed_every_step_and_continues_from_the_checkpoint(tmp_path):
+    first = Counter()
+    st1 = run_scene(_scene(tmp_path, 0.01), progress=False, observers=[first])
+    n1 = st1["steps"]
+    assert first.calls == {"start": 1, "resume": 0, "write": 1} and first.steps == list(range(1, n1 + 1))
+    assert read_checkpoint(tmp_path / "checkpoint.npz")["observers"]["counter"]["steps"] == first.steps
+    again = Counter()
+    st2 = run_scene(_scene(tmp_path, 0.02), progress=False, resume=True, observers=[again])
+    assert again.calls == {"start": 0, "resume": 1, "write": 1}
+    assert again.steps == list(range(1, st2["steps"] + 1)) and st2["steps"] > n1
+    assert json.loads((tmp_path / "counter.json").read_text()) == again.steps
+    assert st2["wall_s_total"] >= st1["wall_s_total"] + st2["wall_s"] - 1e-9
+
+
+def test_energy_output_is_the_energy_budget_and_survives_a_resume(tmp_path):
+    whole = run_scene(_scene(tmp_path / "whole", 0.02, energy=True), progress=False)
+    run_scene(_scene(tmp_path / "cut", 0.01, energy=True), progress=False)
+    cut = run_scene(_scene(tmp_path / "cut", 0.02, energy=True), progress=False, resume=True)
+    assert cut["steps"] == whole["steps"]
+    a = np.genfromtxt(tmp_path / "whole" / "energy.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "cut" / "energy.csv", delimiter=",", names=True)
+    np.testing.assert_array_equal(a, b)
+    stride = round(0.002 / whole["dt"])  # probe_every in whole steps
+    assert a["time"][0] == 0.0 and a["eps"][0] == 0.0 and len(a) == 1 + whole["steps"] // stride
+    assert "Ek_water" in a.dtype.names and np.all(np.isfinite(a["E_total"]))
+
+
+def test_observer_names_must_be_unique(tmp_path):
+    import pytest
+
+    with pytest.raises(ValueError, match="observers: names must be unique"):
+        run_scene(_scene(tmp_path, 0.01), progress=False, observers=[Counter(), Counter()])
