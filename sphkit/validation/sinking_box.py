@@ -76,8 +76,13 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                 run_scene(scene, progress=progress, resume=resume)
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())
+            # wall time of every call that made the run; a summary from before wall_s_total has only the last
+            # call's wall time and its own rate
+            wall = st.get("wall_s_total", st["wall_s"])
+            rate = st["particles"] * st["steps"] / wall if "wall_s_total" in st and wall > 0 else \
+                st["particle_steps_per_s"]
             row = {"variant": v, "resolution": r, "particles": st["particles"], "steps": st["steps"],
-                   "wall_s": st["wall_s"], "particle_steps_per_s": st["particle_steps_per_s"]}
+                   "wall_s": wall, "particle_steps_per_s": rate}
             for ts in (1.0, 2.0):
                 row[f"dz_t{ts:g}"], row[f"theta_deg_t{ts:g}"] = at(runs[(v, r)], ts)
             row["t_end_star"] = float(runs[(v, r)]["time"][-1] / T_SCALE)
