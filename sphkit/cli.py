@@ -101,11 +101,16 @@ def cmd_scenes(args) -> int:
     return 0
 
 
+def _names(values):
+    """``--variants a,b c`` -> [a, b, c]."""
+    return [n for v in values or [] for n in v.split(",") if n]
+
+
 def cmd_validate(args) -> int:
     if args.case == "sinking-box":
         from .validation import sinking_box
 
-        variants = args.variants.split(",") if args.variants else list(sinking_box.VARIANTS)
+        variants = _names(args.variants) or list(sinking_box.VARIANTS)
         bad = [v for v in variants if v not in sinking_box.VARIANTS]
         if bad:
             print(f"error: --variants: unknown {bad}; allowed: {', '.join(sinking_box.VARIANTS)}", file=sys.stderr)
@@ -116,11 +121,10 @@ def cmd_validate(args) -> int:
         return 0
     from .validation import dam_break
 
-    args.variants = args.variants or "single,multi,multi-noshepard"
+    variants = _names(args.variants) or ["single", "multi", "multi-noshepard"]
     args.tstar = args.tstar or 7.0
     args.out = args.out or "out/validate-dam-break"
 
-    variants = args.variants.split(",")
     bad = [v for v in variants if v not in dam_break.VARIANTS]
     if bad:
         print(f"error: --variants: unknown {bad}; allowed: {', '.join(dam_break.VARIANTS)}", file=sys.stderr)
@@ -163,8 +167,8 @@ def main(argv=None) -> int:
     v = sub.add_parser("validate", help="validation cases against published data")
     v.add_argument("case", choices=["dam-break", "sinking-box"])
     v.add_argument("--resolution", type=int, nargs="+", help="h_w/dx (default 40) or l/dx (default 25)")
-    v.add_argument("--variants", help="dam-break: single,multi,multi-noshepard (default) or multi-mls; "
-                                      "sinking-box: single,multi")
+    v.add_argument("--variants", nargs="+", help="comma- or space-separated; dam-break: single multi "
+                                                 "multi-noshepard (default) multi-mls; sinking-box: single multi")
     v.add_argument("--tstar", type=float, help="end time in t* (dam break 7, box 2.5)")
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")

@@ -33,3 +33,15 @@ def test_validate_dry_run_prints_the_cost():
                         "--dry-run"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.count("particle-steps") == 3
+
+
+def test_validate_variants_by_comma_or_space_and_unknown_ones_named(capsys):
+    from sphkit.cli import main
+
+    assert main(["validate", "dam-break", "--resolution", "20", "--variants", "single,multi", "multi-mls",
+                 "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("particle-steps") == 3 and "multi-mls" in out
+    assert main(["validate", "dam-break", "--variants", "single", "mutli", "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "--variants: unknown ['mutli']" in err and "multi-noshepard" in err
