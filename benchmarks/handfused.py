@@ -14,7 +14,9 @@ from numba import njit, prange
 from sphkit.jit import FASTMATH
 
 
-def make_handfused(h, alpha, gravity, free_slip=False):
+def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
+    """``grad_factor(r2)`` -> (dW/dr)/r, jitted (default: the renormalised Gaussian's, with exp);
+    benchmarks/pair_cost.py swaps in cheaper stand-ins to measure what the exp costs."""
     E9 = float(np.exp(-9.0))
     sig = 1.0 / (np.pi * (1.0 - 10.0 * E9)) / h**2
     fac = -2.0 * sig / h**2  # (dW/dr)/r = fac exp(-r^2/h^2)
@@ -22,6 +24,10 @@ def make_handfused(h, alpha, gravity, free_slip=False):
     ah, eps2 = alpha * h, (0.01 * h) ** 2
     r2max = (3.0 * h) ** 2
     gx, gz = float(gravity[0]), float(gravity[1])
+    if grad_factor is None:
+        @njit(fastmath=FASTMATH, error_model="numpy")
+        def grad_factor(r2):
+            return fac * np.exp(-r2 * inv_h2)
     wall_visc = 0.0 if free_slip else 1.0
 
     @njit(parallel=True, fastmath=FASTMATH, error_model="numpy", boundscheck=False)
@@ -75,7 +81,7 @@ def make_handfused(h, alpha, gravity, free_slip=False):
                                         r2 = rx * rx + rz * rz
                                         if r2 >= r2max or r2 == 0.0:
                                             continue
-                                        f = fac * np.exp(-r2 * inv_h2)
+                                        f = grad_factor(r2)
                                         gwx = f * rx
                                         gwz = f * rz
                                         dvx = ua - vel[b, 0]
