@@ -12,6 +12,7 @@ import numpy as np
 
 from .output import atomic_write_text
 from .particles import FLUID
+from .runner import Observer
 
 
 class EnergyMonitor:
@@ -66,7 +67,7 @@ class EnergyMonitor:
         atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-class EnergyObserver:
+class EnergyObserver(Observer):
     """The energy budget as a run observer (:class:`sphkit.runner.Observer`): one row every
     ``every`` simulated seconds (rounded to whole steps; every step when None), written as
     ``energy.csv``; the reference state (each particle's initial internal energy, E_k0, E_p0)

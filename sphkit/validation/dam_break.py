@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..runner import Observer
+
 H_W = 0.6
 G = 9.81
 T_SCALE = math.sqrt(H_W / G)  # t* = t / T_SCALE
@@ -88,19 +90,15 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
     return stats
 
 
-class _DamBreakRecord:
-    """The validation's own files (a :class:`sphkit.runner.Observer`): ``probe_P1.csv`` (P1 and P1t as
-    p/(rho g h_w) against t*) from the scene's probes, and ``snapshots.npz``, the particles at the instants
-    of the paper's Fig. 2."""
+class _DamBreakRecord(Observer):
+    """The validation's own files: ``probe_P1.csv`` (P1 and P1t as p/(rho g h_w) against t*) from the
+    scene's probes, and ``snapshots.npz``, the particles at the instants of the paper's Fig. 2."""
 
     name = "dam-break"
     WANT = (1.74, 2.75, 5.87, 6.75)  # the instants of the paper's Fig. 2 (t*)
 
     def __init__(self):
         self.snaps = {}
-
-    def start(self, run):
-        pass
 
     def resume(self, run, state):
         f = run.out / "snapshots.npz"
@@ -113,9 +111,6 @@ class _DamBreakRecord:
         for w in self.WANT:
             if w not in self.snaps and ts >= w:
                 self.snaps[w] = _snapshot_arrays(run.solver)
-
-    def state(self):
-        return {}
 
     def write(self, run):
         from ..output import atomic_write_text
