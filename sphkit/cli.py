@@ -117,7 +117,7 @@ def cmd_validate(args) -> int:
             return 2
         sinking_box.validate(args.resolution or [25], variants, tstar_end=args.tstar or 2.5,
                              out=args.out or "out/validate-sinking-box", progress=not args.quiet,
-                             dry_run=args.dry_run, max_cost=args.max_cost)
+                             dry_run=args.dry_run, max_cost=args.max_cost, overrides=_parse_set(args.set))
         return 0
     from .validation import dam_break
 
@@ -176,7 +176,7 @@ def main(argv=None) -> int:
     v.add_argument("--max-cost", type=float, metavar="PARTICLE_STEPS",
                    help="do not start (or continue) a run costing more than this; chart and list the rest")
     v.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="dam-break: override a scene field in every run (e.g. cfl=0.2); use its own --out")
+                   help="override a scene field in every run (e.g. cfl=0.2); use its own --out")
     v.add_argument("-q", "--quiet", action="store_true")
     v.set_defaults(fn=cmd_validate)
     b = sub.add_parser("bench", help="throughput of the standard scenes (measures, never asserts)")

@@ -15,20 +15,20 @@ T_SCALE = math.sqrt(3 * L / G)
 VARIANTS = {"single": "sinking-box-single", "multi": "sinking-box"}
 
 
-def scene_for(variant, resolution, tstar_end, out):
+def scene_for(variant, resolution, tstar_end, out, overrides=None):
     from ..scene import load_scene
 
     return load_scene(VARIANTS[variant], {"dx": L / resolution, "end_time": tstar_end * T_SCALE,
                                           "output.dir": str(out), "output.every": 0.25 * T_SCALE,
                                           "output.probe_every": 0.01 * T_SCALE,
-                                          "output.checkpoint_minutes": 10.0})
+                                          "output.checkpoint_minutes": 10.0, **(overrides or {})})
 
 
-def estimate(variant, resolution, tstar_end):
+def estimate(variant, resolution, tstar_end, overrides=None):
     """(particles, steps) of a run, from the scene alone (no compilation)."""
     import tempfile
 
-    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir()).cost()
+    return scene_for(variant, resolution, tstar_end, tempfile.gettempdir(), overrides).cost()
 
 
 def load(out: Path):
@@ -46,10 +46,11 @@ def at(series, tstar):
 
 
 def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box", progress=True, dry_run=False,
-             max_cost=None):
+             max_cost=None, overrides=None):
     """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is. A run
     costing more than ``max_cost`` particle-steps is not started (or continued); if an earlier session left
-    part of it, that part is charted and tabulated (``stopped_by`` says so)."""
+    part of it, that part is charted and tabulated (``stopped_by`` says so). ``overrides`` (scene fields, e.g.
+    ``{"cfl": 0.2}``) apply to every run: give such a study its own ``out``."""
     from ..runner import run_scene
     from .dam_break import skip_note
 
@@ -57,7 +58,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
     cost = {}
     for r in resolutions:
         for v in variants:
-            n, steps = estimate(v, r, tstar_end)
+            n, steps = estimate(v, r, tstar_end, overrides)
             cost[(v, r)] = n * steps
             print(f"plan: {v:7s} l/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
     if dry_run:
@@ -72,7 +73,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                     continue
             elif _needs_run(d):
                 resume = (d / "checkpoint.npz").exists()
-                scene = scene_for(v, r, tstar_end, d)
+                scene = scene_for(v, r, tstar_end, d, overrides)
                 run_scene(scene, progress=progress, resume=resume)
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())

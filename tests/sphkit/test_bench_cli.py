@@ -45,3 +45,15 @@ def test_validate_variants_by_comma_or_space_and_unknown_ones_named(capsys):
     assert main(["validate", "dam-break", "--variants", "single", "mutli", "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert "--variants: unknown ['mutli']" in err and "multi-noshepard" in err
+
+
+def test_validate_sinking_box_takes_set(capsys):
+    from sphkit.cli import main
+
+    assert main(["validate", "sinking-box", "--resolution", "25", "--variants", "multi", "--dry-run"]) == 0
+    base = capsys.readouterr().out
+    assert main(["validate", "sinking-box", "--resolution", "25", "--variants", "multi", "--dry-run",
+                 "--set", "cfl=0.2"]) == 0
+    half = capsys.readouterr().out
+    steps = [int(o.split(" x ")[1].split()[0]) for o in (base, half)]
+    assert abs(steps[1] - steps[0] / 2) <= 1

@@ -52,3 +52,13 @@ def test_runs_over_the_cost_limit_are_listed_not_started(tmp_path, capsys):
     table = sb.validate([25, 50], ["single", "multi"], out=tmp_path, progress=False, max_cost=1e9)
     part = next(r for r in table if r["variant"] == "multi" and r["resolution"] == 50 and "not_run" not in r)
     assert part["stopped_by"].startswith("stopped by signal")
+
+
+def test_overrides_reach_every_run_and_the_estimate(tmp_path, capsys):
+    """``--set cfl=0.2`` (overrides) applies to the estimate and the scenes: half the steps of the default cfl."""
+    n1, s1 = sb.estimate("multi", 25, 2.5)
+    n2, s2 = sb.estimate("multi", 25, 2.5, {"cfl": 0.2})
+    assert n1 == n2 and abs(s2 - s1 / 2) <= 1
+    assert sb.scene_for("single", 25, 2.5, tmp_path, {"cfl": 0.2}).cfl == 0.2
+    sb.validate([25], ["multi"], out=tmp_path, dry_run=True, overrides={"cfl": 0.2})
+    assert f"x {s2:8d} steps" in capsys.readouterr().out
