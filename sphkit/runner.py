@@ -95,7 +95,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
               continue_hint: str | None = None) -> dict:
     """Build and run ``scene`` into ``scene.output.dir``; ``resume`` continues from its checkpoint.
     Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
-    of this call, ``wall_s_total`` over every call that made the run (resumes included)."""
+    of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
+    (resumes included)."""
     from .output import VTUSeries, atomic_write_text, snapshot_png
     from .probes import ProbeSet
     from .solver import SimulationError
@@ -252,6 +253,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     stats["steps_this_run"] = solver.step_count - steps0
     stats["particle_steps_per_s"] = p.n * stats["steps_this_run"] / wall if wall > 0 else float("nan")
     stats["wall_s_total"] = wall_before + wall
+    stats["particle_steps_per_s_total"] = p.n * solver.step_count / stats["wall_s_total"] \
+        if stats["wall_s_total"] > 0 else float("nan")
     stats.update(scene=scene.name, build_s=t_build, threads=_threads(), ok=ok, error=error,
                  signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
                  warnings=[w[1] for w in solver.warnings[:20]])

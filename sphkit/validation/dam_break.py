@@ -82,9 +82,8 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
     if st["signal"]:
         raise KeyboardInterrupt(f"{variant} h_w/dx={resolution} stopped by signal at step {st['steps']}; "
                                 f"the same command continues it from {ckpt}")
-    wall = st["wall_s_total"]
-    stats = {**st, "wall_s": wall, "particle_steps_per_s": st["particles"] * st["steps"] / wall if wall > 0 else
-             float("nan"), "variant": variant, "resolution": resolution}
+    stats = {**st, "wall_s": st["wall_s_total"], "particle_steps_per_s": st["particle_steps_per_s_total"],
+             "variant": variant, "resolution": resolution}
     atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))
     ckpt.unlink(missing_ok=True)
     return stats

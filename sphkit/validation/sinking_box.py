@@ -77,13 +77,11 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                 run_scene(scene, progress=progress, resume=resume)
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())
-            # wall time of every call that made the run; a summary from before wall_s_total has only the last
-            # call's wall time and its own rate
-            wall = st.get("wall_s_total", st["wall_s"])
-            rate = st["particles"] * st["steps"] / wall if "wall_s_total" in st and wall > 0 else \
-                st["particle_steps_per_s"]
+            # wall time and rate over every call that made the run (a summary older than session 4 has only
+            # its last call's)
             row = {"variant": v, "resolution": r, "particles": st["particles"], "steps": st["steps"],
-                   "wall_s": wall, "particle_steps_per_s": rate}
+                   "wall_s": st.get("wall_s_total", st["wall_s"]),
+                   "particle_steps_per_s": st.get("particle_steps_per_s_total", st["particle_steps_per_s"])}
             for ts in (1.0, 2.0):
                 row[f"dz_t{ts:g}"], row[f"theta_deg_t{ts:g}"] = at(runs[(v, r)], ts)
             row["t_end_star"] = float(runs[(v, r)]["time"][-1] / T_SCALE)

@@ -57,6 +57,7 @@ def test_an_observer_is_fed_every_step_and_continues_from_the_checkpoint(tmp_pat
     assert again.steps == list(range(1, st2["steps"] + 1)) and st2["steps"] > n1
     assert json.loads((tmp_path / "counter.json").read_text()) == again.steps
     assert st2["wall_s_total"] >= st1["wall_s_total"] + st2["wall_s"] - 1e-9
+    assert np.isclose(st2["particle_steps_per_s_total"], st2["particles"] * st2["steps"] / st2["wall_s_total"])
 
 
 def test_energy_output_is_the_energy_budget_and_survives_a_resume(tmp_path):
