@@ -5,8 +5,9 @@ accelerations are wrong).
 
     NUMBA_NUM_THREADS=1 python -m benchmarks.pair_cost [resolution]
 
-exp: exp(-q^2) (the renormalised Gaussian as built); table: a 4,096-entry table with linear
-interpolation; polynomial: the cost without any transcendental.
+exp: exp(-q^2) (the renormalised Gaussian as built); table: the kernel's own 4,096-entry table with linear
+interpolation (``table_points = 4096``); polynomial: the cost without any transcendental. Then the composed
+scheme's fluid pass, exact and with ``scheme.kernel.table_points = 4096``.
 """
 
 import sys
@@ -18,27 +19,33 @@ from numba import njit
 
 from benchmarks.handfused import make_handfused, run_handfused
 from sphkit.jit import FASTMATH
+from sphkit.particles import FLUID
 from sphkit.validation import dam_break as db
 
 
-def stand_ins(h):
-    sig = 1.0 / (np.pi * (1.0 - 10.0 * np.exp(-9.0))) / h**2
-    fac, inv_h2 = -2.0 * sig / h**2, 1.0 / h**2
-    nt = 4096
-    tab, scale = fac * np.exp(-np.linspace(0.0, 9.0, nt + 1)), nt / 9.0
-
-    @njit(fastmath=FASTMATH, error_model="numpy")
-    def table(r2):
-        x = r2 * inv_h2 * scale
-        k = int(x)
-        return tab[k] + (x - k) * (tab[k + 1] - tab[k])
+def stand_ins(kernel, h):
+    fac, inv_h2 = -2.0 / (np.pi * (1.0 - 10.0 * np.exp(-9.0))) / h**4, 1.0 / h**2
 
     @njit(fastmath=FASTMATH, error_model="numpy")
     def polynomial(r2):
         q2 = r2 * inv_h2
         return fac * (1.0 - q2 * (1.0 - 0.5 * q2))
 
+    table = kernel.model_copy(update={"table_points": 4096}).make_gradient(h)
     return {"exp": None, "table": table, "polynomial": polynomial}
+
+
+def _best(fn, reps=5, inner=10):
+    best = np.inf
+    for _ in range(reps):
+        t0 = time.process_time()
+        for _ in range(inner):
+            fn()
+        best = min(best, (time.process_time() - t0) / inner)
+    return best
+
+
+TABLE = {"scheme.kernel": {"name": "renormalized-gaussian", "table_points": 4096}}
 
 
 def main(res_dx):
@@ -47,28 +54,34 @@ def main(res_dx):
         s.step()
     p, g = s.particles, s.grid
     g.bin(p.pos)
+    s.c.eos_pass(p.data())  # pressures and wall states of these positions (a step ends after the update)
+    s.c.wall_pass(p.data(), g.data())
     npairs = len(g.pairs(p.pos)) // 2
     print(f"{p.n} particles, {npairs} unordered pairs within 3h")
     alpha = s.scheme.viscosity.alpha_for(s.h, s.phases[s.wall_phase].c0)
     free_slip = s.scheme.viscosity.walls == "free-slip"
     base = None
-    for name, factor in stand_ins(s.h).items():
+    for name, factor in stand_ins(s.scheme.kernel, s.h).items():
         fn = make_handfused(s.h, alpha, s.gravity, free_slip=free_slip, grad_factor=factor)
         run_handfused(s, fn)
         out = p.acc.copy()
         base = out if base is None else base
-        best = np.inf
-        for _ in range(5):
-            t0 = time.process_time()
-            for _ in range(10):
-                run_handfused(s, fn)
-            best = min(best, (time.process_time() - t0) / 10)
+        best = _best(lambda: run_handfused(s, fn))
         print(f"{name:10s}: {best * 1e3:.2f} ms/pass, {best / npairs * 1e9:.1f} ns/pair, "
               f"max|dacc| vs exp {np.abs(out - base).max():.3g}", flush=True)
-    t0 = time.process_time()
-    for _ in range(10):
-        s.c.fluid_pass(p.data(), g.data())
-    print(f"composed fluid pass: {(time.process_time() - t0) / 10 * 1e3:.2f} ms/pass")
+    # the composed scheme, exact and tabulated, on the same particles
+    st = db.scene_for("multi", res_dx, 3.0, tempfile.mkdtemp(), TABLE).build()
+    st.particles.load(p.state())
+    st.grid.bin(st.particles.pos)
+    st.c.eos_pass(st.particles.data())
+    st.c.wall_pass(st.particles.data(), st.grid.data())
+    for name, sc in (("exact", s), ("table_points=4096", st)):
+        q, gq = sc.particles, sc.grid
+        sc.c.fluid_pass(q.data(), gq.data())
+        best = _best(lambda: sc.c.fluid_pass(q.data(), gq.data()))
+        fl = q.kind == FLUID
+        print(f"composed fluid pass, {name}: {best * 1e3:.2f} ms/pass, max|dacc| vs exp "
+              f"{np.abs(q.acc[fl] - base[fl]).max():.3g} (max|acc| {np.abs(base[fl]).max():.3g})", flush=True)
 
 
 if __name__ == "__main__":

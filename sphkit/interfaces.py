@@ -19,7 +19,7 @@ from abc import ABC, abstractmethod
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .jit import jit
 
@@ -50,8 +50,21 @@ class Kernel(Method):
     """A radial smoothing kernel ``W(r, h) = sigma_d / h^d * f(r/h)`` with compact support."""
 
     h_over_dx: float = Field(1.33, gt=0.5, le=4.0, description="smoothing length h over particle spacing dx [-]")
+    table_points: int = Field(0, ge=0, le=1_000_000,
+                              description="the pair loops' gradient factor (dW/dr)/r from a table of this many points "
+                                          "evenly spaced in r^2, linearly interpolated (0: evaluated exactly; else 16 "
+                                          "or more). At 4,096 points the error is 6e-7 of the factor's largest value "
+                                          "for the renormalised Gaussian, 2e-6 (cubic spline) and 4e-6 (Wendland C2) "
+                                          "for r >= 0.25 h, up to 1% nearer (their factor is not smooth in r^2 at 0)")
     #: support radius in units of h
     support: ClassVar[float]
+
+    @field_validator("table_points")
+    @classmethod
+    def _table_size(cls, v):
+        if 0 < v < 16:
+            raise ValueError(f"table_points = {v}: 0 (exact) or at least 16")
+        return v
 
     @abstractmethod
     def shape_np(self, q: np.ndarray) -> np.ndarray:
@@ -123,9 +136,10 @@ class Kernel(Method):
         return np.where(r > 0, self.dwdr_np(safe, h, dim) / safe, 0.0)
 
     def make_gradient(self, h: float, dim: int = 2):
-        """Jitted ``F(r2) = (dW/dr)(r) / r`` for a fixed h (zero outside the support), r2 = r^2 > 0."""
-        from .jit import jit
-
+        """Jitted ``F(r2) = (dW/dr)(r) / r`` for a fixed h (zero outside the support), r2 = r^2 > 0; from a
+        table when ``table_points`` > 0."""
+        if self.table_points:
+            return self._tabulated(h, dim)
         sig2 = self.normalisation(dim) / h**dim / (h * h)  # (dW/dr)/r = sig/h^2 (df/dq)/q
         inv_h2 = 1.0 / (h * h)
         q2max = float(self.support) ** 2
@@ -144,6 +158,35 @@ class Kernel(Method):
             if q2 >= q2max:
                 return 0.0
             return sig2 * g(q2)
+
+        return grad_factor
+
+    def gradient_table(self, h: float, dim: int = 2):
+        """(step in r^2, values) of the table behind ``make_gradient`` when ``table_points`` > 0, from the
+        numpy reference (the first entry the limit r -> 0; the last the limit from inside the support, where
+        the renormalised Gaussian's factor is -2 e^-9 of its largest, not 0)."""
+        n = int(self.table_points)
+        q2max = float(self.support) ** 2
+        r2 = np.linspace(0.0, q2max * h * h, n)
+        tab = np.empty(n)
+        tab[1:-1] = self.grad_factor_np(r2[1:-1], h, dim)
+        tab[-1] = self.grad_factor_np(r2[-1] * (1.0 - 1e-12), h, dim)  # the limit from inside the support
+        tab[0] = self.grad_factor_np(r2[1] * 1e-12, h, dim)  # the limit r -> 0 (the reference is 0 at r = 0)
+        return r2[1], tab
+
+    def _tabulated(self, h, dim):
+        step, tab = self.gradient_table(h, dim)
+        inv_step = 1.0 / step
+        last = tab.shape[0] - 1
+
+        @jit
+        def grad_factor(r2):
+            x = r2 * inv_step
+            k = int(x)
+            if k >= last:
+                return 0.0
+            a = tab[k]
+            return a + (x - k) * (tab[k + 1] - a)
 
         return grad_factor
 

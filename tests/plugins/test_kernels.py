@@ -96,3 +96,27 @@ def test_gradient_factor_compiled_equals_numpy(kernel):
     got = np.array([F(x * x) for x in r])
     np.testing.assert_allclose(got, kernel.grad_factor_np(r * r, h), rtol=1e-12, atol=1e-12 * np.abs(got).max())
     np.testing.assert_allclose(got, [dwdr(x) / x for x in r], rtol=1e-12, atol=1e-12 * np.abs(got).max())
+
+
+def test_tabulated_gradient_factor_matches_the_numpy_reference(registry):
+    """``table_points``: the pair loops' (dW/dr)/r from a table; its error as the field's description states it."""
+    bound = {"renormalized-gaussian": (1e-6, 1e-6), "cubic-spline": (3e-6, 1.5e-2), "wendland-c2": (6e-6, 3e-2)}
+    h = 1.33 * DX
+    for name in KERNELS:
+        k = registry.create("kernel", {"name": name, "table_points": 4096})
+        exact = registry.create("kernel", name).make_gradient(h)
+        tab = k.make_gradient(h)
+        far, near = bound.get(name, (1e-5, 5e-2))
+        for lo, tol in ((0.25, far), (1e-6, near)):
+            r = np.linspace(lo * h, k.support * h * (1 - 1e-9), 4001)
+            ref = k.grad_factor_np(r * r, h)
+            got = np.array([tab(x * x) for x in r])
+            err = np.abs(got - ref).max() / np.abs(ref).max()
+            assert err < tol, (name, lo, err)
+            assert np.abs(np.array([exact(x * x) for x in r]) - ref).max() / np.abs(ref).max() < 1e-12
+        assert tab((k.support * h) ** 2) == 0.0 and tab(4 * (k.support * h) ** 2) == 0.0
+
+
+def test_table_points_are_validated(registry):
+    with pytest.raises(ValueError, match="table_points"):
+        registry.create("kernel", {"name": "renormalized-gaussian", "table_points": 8})

@@ -56,3 +56,28 @@ def test_results_do_not_depend_on_thread_count():
         assert r.returncode == 0, r.stderr
         out.append(r.stdout.strip())
     assert out[0] == out[1]
+
+
+def test_tabulated_kernel_gradient_changes_the_fluid_pass_within_its_table_error():
+    """``scheme.kernel.table_points`` swaps the compiled gradient factor; the rates move by the table's error
+    (~1e-6 of the factor for the Gaussian), far below the rates themselves."""
+    rates = []
+    for over in ({}, {"scheme.kernel": {"name": "renormalized-gaussian", "table_points": 4096}}):
+        s = load_scene("dam-break", {"output.dir": "unused", "dx": 0.05, **over}).build()
+        rng = np.random.default_rng(1)
+        p = s.particles
+        fl = p.kind == FLUID
+        p.vel[fl] += 0.1 * rng.standard_normal((fl.sum(), 2))
+        p.pos[fl] += 0.05 * s.dx * rng.standard_normal((fl.sum(), 2))
+        d = p.data()
+        s.grid.bin(p.pos)
+        g = s.grid.data()
+        s.c.eos_pass(d)
+        s.c.wall_pass(d, g)
+        s.c.fluid_pass(d, g)
+        rates.append((p.acc[fl].copy(), p.drho[fl].copy()))
+    (a0, r0), (a1, r1) = rates
+    assert not np.array_equal(a0, a1)  # a different compiled factor
+    np.testing.assert_allclose(a1, a0, rtol=0, atol=2e-6 * np.abs(a0).max())
+    print("table: max rate change", np.abs(a1 - a0).max() / np.abs(a0).max(), np.abs(r1 - r0).max() / np.abs(r0).max())
+    np.testing.assert_allclose(r1, r0, rtol=0, atol=2e-6 * np.abs(r0).max())
