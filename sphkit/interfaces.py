@@ -55,7 +55,7 @@ class Kernel(Method):
                                           "evenly spaced in r^2, linearly interpolated (0: evaluated exactly; else 16 "
                                           "or more). At 4,096 points the error is 6e-7 of the factor's largest value "
                                           "for the renormalised Gaussian, 2e-6 (cubic spline) and 4e-6 (Wendland C2) "
-                                          "for r >= 0.25 h, up to 1% nearer (their factor is not smooth in r^2 at 0)")
+                                          "for r >= 0.25 h, up to 1.2% nearer (their factor is not smooth in r^2 at 0)")
     #: support radius in units of h
     support: ClassVar[float]
 
