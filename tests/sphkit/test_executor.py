@@ -49,10 +49,13 @@ print(hashlib.sha256(p.pos.tobytes() + p.vel.tobytes() + p.rho.tobytes()).hexdig
 
 
 def test_results_do_not_depend_on_thread_count():
+    """Bit for bit. Both processes compile afresh (SPHKIT_CACHE=0): code loaded from the disk cache and code
+    compiled in the process differ in the last bit here and there (4e-16 in 10 of 8,820 values after 30 steps,
+    session 5), so a cache written between the two runs would fail this test for a reason other than threads."""
     out = []
     for threads in ("1", "2"):
         r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600,
-                           env={**__import__("os").environ, "NUMBA_NUM_THREADS": threads})
+                           env={**__import__("os").environ, "NUMBA_NUM_THREADS": threads, "SPHKIT_CACHE": "0"})
         assert r.returncode == 0, r.stderr
         out.append(r.stdout.strip())
     assert out[0] == out[1]
