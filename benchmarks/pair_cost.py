@@ -45,7 +45,7 @@ def _best(fn, reps=5, inner=10):
     return best
 
 
-TABLE = {"scheme.kernel": {"name": "renormalized-gaussian", "table_points": 4096}}
+TABLE = {"scheme.kernel.table_points": 4096}
 
 
 def main(res_dx):
@@ -53,9 +53,7 @@ def main(res_dx):
     for _ in range(20):
         s.step()
     p, g = s.particles, s.grid
-    g.bin(p.pos)
-    s.c.eos_pass(p.data())  # pressures and wall states of these positions (a step ends after the update)
-    s.c.wall_pass(p.data(), g.data())
+    s.prepare()  # pressures and wall states of these positions (a step ends after the update)
     npairs = len(g.pairs(p.pos)) // 2
     print(f"{p.n} particles, {npairs} unordered pairs within 3h")
     alpha = s.scheme.viscosity.alpha_for(s.h, s.phases[s.wall_phase].c0)
@@ -72,9 +70,7 @@ def main(res_dx):
     # the composed scheme, exact and tabulated, on the same particles
     st = db.scene_for("multi", res_dx, 3.0, tempfile.mkdtemp(), TABLE).build()
     st.particles.load(p.state())
-    st.grid.bin(st.particles.pos)
-    st.c.eos_pass(st.particles.data())
-    st.c.wall_pass(st.particles.data(), st.grid.data())
+    st.prepare()
     for name, sc in (("exact", s), ("table_points=4096", st)):
         q, gq = sc.particles, sc.grid
         sc.c.fluid_pass(q.data(), gq.data())

@@ -105,11 +105,7 @@ def _handfused_ratio(solver, reps=20):
     fn = make_handfused(solver.h, visc.alpha_for(solver.h, solver.phases[solver.wall_phase].c0), solver.gravity,
                         free_slip=getattr(visc, "walls", "no-slip") == "free-slip")
     p = solver.particles
-    d = p.data()
-    solver.grid.bin(p.pos)
-    g = solver.grid.data()
-    solver.c.eos_pass(d)
-    solver.c.wall_pass(d, g)
+    d, g = solver.prepare()
     solver.c.fluid_pass(d, g)
     a = p.acc.copy()
     run_handfused(solver, fn)

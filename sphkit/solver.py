@@ -137,8 +137,9 @@ class Solver:
         self.evaluate()  # pressures, wall states and rates at t = 0
 
     # ------------------------------------------------------------------ passes
-    def evaluate(self):
-        """Rates of every field from the current state (one force evaluation)."""
+    def prepare(self):
+        """What the pair passes read, for the current positions: body particles moved with their bodies, the
+        cell grid, pressures (EOS) and wall states. Returns the particle and grid data (d, g)."""
         t0 = time.perf_counter()
         p = self.particles
         d = p.data()
@@ -150,6 +151,15 @@ class Solver:
         self.c.eos_pass(d)
         t2 = time.perf_counter()
         self.c.wall_pass(d, g)
+        tm = self.timers
+        tm["neighbours"] += t1 - t0
+        tm["eos"] += t2 - t1
+        tm["walls"] += time.perf_counter() - t2
+        return d, g
+
+    def evaluate(self):
+        """Rates of every field from the current state (one force evaluation)."""
+        d, g = self.prepare()
         t3 = time.perf_counter()
         self.c.fluid_pass(d, g)
         t4 = time.perf_counter()
@@ -160,11 +170,7 @@ class Solver:
             for k, b in enumerate(self.bodies):
                 b.set_loads(self._loads[k, :2], self._loads[k, 2])
             self.timers["bodies"] += time.perf_counter() - t4
-        tm = self.timers
-        tm["neighbours"] += t1 - t0
-        tm["eos"] += t2 - t1
-        tm["walls"] += t3 - t2
-        tm["rates"] += t4 - t3
+        self.timers["rates"] += t4 - t3
         self.evaluations += 1
 
     def sort(self):

@@ -11,23 +11,25 @@ from sphkit.particles import FLUID
 from sphkit.scene import load_scene
 
 
+def _perturbed(name, over, seed):
+    """A scene's solver with a non-trivial velocity field and jittered positions, ready for a pair pass."""
+    s = load_scene(name, {"output.dir": "unused", **over}).build()
+    rng = np.random.default_rng(seed)
+    p = s.particles
+    fl = p.kind == FLUID
+    p.vel[fl] += 0.1 * rng.standard_normal((fl.sum(), 2))
+    p.pos[fl] += 0.05 * s.dx * rng.standard_normal((fl.sum(), 2))
+    d, g = s.prepare()
+    return s, p, fl, d, g
+
+
 @pytest.mark.parametrize("name,over", [
     ("dam-break", {"dx": 0.05}),                      # two phases, walls (free-slip viscosity)
     ("sinking-box", {"dx": 0.1}),                     # two phases, walls and a body (no-slip)
     ("dam-break-single", {"dx": 0.05, "scheme.kernel": "wendland-c2"}),
 ])
 def test_symmetric_fluid_pass_equals_gather(name, over):
-    s = load_scene(name, {"output.dir": "unused", **over}).build()
-    rng = np.random.default_rng(0)
-    p = s.particles
-    fl = p.kind == FLUID
-    p.vel[fl] += 0.1 * rng.standard_normal((fl.sum(), 2))  # a non-trivial velocity field
-    p.pos[fl] += 0.05 * s.dx * rng.standard_normal((fl.sum(), 2))
-    d = p.data()
-    s.grid.bin(p.pos)
-    g = s.grid.data()
-    s.c.eos_pass(d)
-    s.c.wall_pass(d, g)
+    s, p, fl, d, g = _perturbed(name, over, 0)
     s.c.fluid_pass_gather(d, g)
     acc, drho = p.acc[fl].copy(), p.drho[fl].copy()
     p.acc[fl] = np.nan
@@ -65,18 +67,8 @@ def test_tabulated_kernel_gradient_changes_the_fluid_pass_within_its_table_error
     """``scheme.kernel.table_points`` swaps the compiled gradient factor; the rates move by the table's error
     (~1e-6 of the factor for the Gaussian), far below the rates themselves."""
     rates = []
-    for over in ({}, {"scheme.kernel": {"name": "renormalized-gaussian", "table_points": 4096}}):
-        s = load_scene("dam-break", {"output.dir": "unused", "dx": 0.05, **over}).build()
-        rng = np.random.default_rng(1)
-        p = s.particles
-        fl = p.kind == FLUID
-        p.vel[fl] += 0.1 * rng.standard_normal((fl.sum(), 2))
-        p.pos[fl] += 0.05 * s.dx * rng.standard_normal((fl.sum(), 2))
-        d = p.data()
-        s.grid.bin(p.pos)
-        g = s.grid.data()
-        s.c.eos_pass(d)
-        s.c.wall_pass(d, g)
+    for over in ({}, {"scheme.kernel.table_points": 4096}):
+        s, p, fl, d, g = _perturbed("dam-break", {"dx": 0.05, **over}, 1)
         s.c.fluid_pass(d, g)
         rates.append((p.acc[fl].copy(), p.drho[fl].copy()))
     (a0, r0), (a1, r1) = rates
