@@ -145,21 +145,26 @@ def decourcy_p4(refdata=None):
     return data[:, 0], data[:, 1]
 
 
+def gauge(p):
+    """A probe's series with its dry samples (NaN: no water on the patch) read as gauge zero, as a pressure
+    sensor in air reads. Dropping them instead would let an interpolation carry the first wet sample (often the
+    impact spike) back over the dry interval."""
+    p = np.asarray(p, dtype=float)
+    return np.where(np.isfinite(p), p, 0.0)
+
+
 def rms_against(t, p, ref, lo=2.0, hi=7.0):
-    """RMS of p - ref over the reference's samples in [lo, hi] (and within the run)."""
-    t, p = np.asarray(t), np.asarray(p)
-    ok = np.isfinite(p)
-    t, p = t[ok], p[ok]
+    """RMS of p - ref over the reference's samples in [lo, hi] within the run; dry samples read zero."""
+    t, p = np.asarray(t), gauge(p)
     tr, pr = ref
     sel = (tr >= lo) & (tr <= hi) & (tr <= t.max()) & (tr >= t.min())
     return float(np.sqrt(np.mean((np.interp(tr[sel], t, p) - pr[sel]) ** 2))) if sel.any() else float("nan")
 
 
 def metrics(t, p, exp=None, energy_eps=None):
-    """Onset (first crossing of 0.1), first peak, second peak in t* 5.3-6.5, RMS over [2, 7]."""
-    t, p = np.asarray(t), np.asarray(p)
-    ok = np.isfinite(p)
-    t, p = t[ok], p[ok]
+    """Onset (first crossing of 0.1), first peak, second peak in t* 5.3-6.5, RMS over [2, 7]; dry samples read
+    zero (``gauge``)."""
+    t, p = np.asarray(t), gauge(p)
     m = {}
     above = np.nonzero(p >= 0.1)[0]
     if above.size:

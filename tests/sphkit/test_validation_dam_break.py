@@ -8,6 +8,7 @@ same run arrives at t* = 2.99, outside the tolerance.
 """
 
 import numpy as np
+import pytest
 
 from sphkit.validation import dam_break as db
 
@@ -25,13 +26,27 @@ def test_coarse_dam_break_onset_and_pressure_after_impact(tmp_path):
     assert np.all(np.isnan(p[t < 2.0]) | (np.abs(p[t < 2.0]) < 1e-12))  # nothing at the probe before the front
 
 
+def test_dry_probe_samples_read_gauge_zero_in_the_metrics():
+    """Before the front arrives the water probe is NaN (no water on its patch). The metrics read that as gauge
+    zero, as the experiment's sensor does: the first wet sample (here an impact spike) must not be carried
+    back over the dry interval by interpolation."""
+    t = np.round(np.arange(701) * 0.01, 10)
+    p = np.where(t < 2.5, np.nan, 0.5)
+    p[t == 2.5] = 5.0
+    te = np.round(2.0 + 0.05 * np.arange(101), 10)
+    pe = np.where(te < 2.5, 0.0, 0.5)
+    m = db.metrics(t, p, (te, pe))
+    assert m["rms_2_7"] == pytest.approx(4.5 / np.sqrt(te.size), rel=1e-12)  # only the spike differs
+    assert db.rms_against(t, p, (te, pe)) == pytest.approx(m["rms_2_7"], rel=1e-12)
+    assert m["onset"] == pytest.approx(2.49 + 0.01 * 0.1 / 5.0, abs=1e-12)  # crossing between 0 and 5
+    assert m["peak1"] == 5.0
+
+
 def test_interrupted_run_continues_from_its_checkpoint(tmp_path, monkeypatch):
     """A run stopped by a signal writes its checkpoint; the same call continues it, and the result equals
     that of an uninterrupted run (probe series and energy budget)."""
     import os
     import signal
-
-    import pytest
 
     from sphkit.solver import Solver
 
