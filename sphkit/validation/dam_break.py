@@ -181,7 +181,7 @@ def metrics(t, p, exp=None, energy_eps=None):
         te, pe = exp
         sel = (te >= 2.0) & (te <= 7.0) & (te <= t.max())
         if sel.any():
-            m["rms_2_7"] = float(np.sqrt(np.mean((np.interp(te[sel], t, p) - pe[sel]) ** 2)))
+            m["rms_2_7"] = rms_against(t, p, exp)
             m["rms_window"] = [2.0, float(min(7.0, te[sel].max()))]
         e = metrics(te, pe)
         m["onset_err"] = m.get("onset", np.nan) - e.get("onset", np.nan)
