@@ -9,11 +9,15 @@ import time
 from pathlib import Path
 
 
+class UsageError(Exception):
+    """A bad command line or input file: printed as ``error: ...``, exit status 2."""
+
+
 def _parse_set(items):
     out = {}
     for it in items or []:
         if "=" not in it:
-            raise SystemExit(f"--set expects KEY=VALUE, got {it!r}")
+            raise UsageError(f"--set expects KEY=VALUE, got {it!r}")
         k, v = it.split("=", 1)
         try:
             v = json.loads(v)
@@ -31,53 +35,146 @@ def _format_validation(e) -> str:
     return "invalid scene:\n" + "\n".join(lines)
 
 
-def cmd_run(args) -> int:
+def _positive_time(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} s: the end time must be a finite number > 0")
+    return v
+
+
+def _threads(text: str) -> int:
+    import os
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    top = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    try:
+        from numba import config
+
+        top = int(config.NUMBA_NUM_THREADS)
+    except Exception:
+        pass
+    if not 1 <= v <= top:
+        raise argparse.ArgumentTypeError(f"{v}: allowed 1..{top} on this machine (NUMBA_NUM_THREADS)")
+    return v
+
+
+def _writable(d: Path) -> None:
+    """Refuse an output directory that cannot be made or written, before anything is computed."""
+    import tempfile
+
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=d, prefix=".write-test.", suffix=".tmp"):
+            pass
+    except OSError as e:
+        raise UsageError(f"output directory {d}: cannot write there ({e.strerror or e})") from None
+
+
+def _load_for_run(args):
     from pydantic import ValidationError
 
-    from .runner import run_scene
     from .scene import load_scene
 
-    if args.resume:
-        import json as _json
-
-        from .scene import Scene
-
-        d = Path(args.resume)
-        if not (d / "scene.json").exists():
-            print(f"error: --resume {d}: no scene.json there (not a run directory)", file=sys.stderr)
-            return 2
-        scene = Scene.model_validate(_json.loads((d / "scene.json").read_text()))
-        scene.output.dir = str(d)
-        if args.end_time:
-            scene.end_time = args.end_time
-        stats = run_scene(scene, progress=not args.quiet, threads=args.threads, resume=True)
-        return _report(stats)
     try:
         scene = load_scene(args.scene, _parse_set(args.set))
     except ValidationError as e:
-        print(_format_validation(e), file=sys.stderr)
-        return 2
+        raise UsageError(_format_validation(e)) from None
     except (FileNotFoundError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        raise UsageError(str(e)) from None
     if args.out:
         scene.output.dir = args.out
-    if args.end_time:
+    if args.end_time is not None:
         scene.end_time = args.end_time
-    stats = run_scene(scene, progress=not args.quiet, threads=args.threads)
-    return _report(stats)
+    return scene
 
 
-def _report(stats) -> int:
+def _resume_scene(args):
+    from pydantic import ValidationError
+
+    from .runner import CHECKPOINT
+    from .scene import Scene
+
+    d = Path(args.resume)
+    if args.set or args.out:
+        raise UsageError("--resume continues the run in its directory with its own scene.json; --set and --out "
+                         "do not apply (only --end-time may extend it)")
+    if not d.is_dir() or not (d / "scene.json").exists():
+        raise UsageError(f"--resume {d}: no scene.json there (not a run directory)")
+    if not (d / CHECKPOINT).exists():
+        raise UsageError(f"--resume {d}: no {CHECKPOINT} there (the run ended or was killed before its first "
+                         f"checkpoint); start it again without --resume")
+    try:
+        scene = Scene.model_validate(json.loads((d / "scene.json").read_text()))
+    except json.JSONDecodeError as e:
+        raise UsageError(f"--resume {d}: scene.json is not valid JSON ({e})") from None
+    except ValidationError as e:
+        raise UsageError(f"--resume {d}: scene.json is not a valid scene:\n{_format_validation(e)}") from None
+    scene.output.dir = str(d)
+    if args.end_time is not None:
+        scene.end_time = args.end_time
+    return scene
+
+
+def cmd_run(args) -> int:
+    from .runner import previous_run, run_scene
+
+    scene = _resume_scene(args) if args.resume else _load_for_run(args)
+    out = Path(scene.output.dir)
+    if args.dry_run:
+        return _dry_run(scene)
+    try:
+        scene.check_memory()
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    _writable(out)
+    if not args.resume and previous_run(out) and not args.overwrite:
+        raise UsageError(f"output directory {out} holds an earlier run ({len(previous_run(out))} files, e.g. "
+                         f"{previous_run(out)[0].name}); continue it with --resume {out}, replace it with "
+                         f"--overwrite, or give another --out")
+    try:
+        stats = run_scene(scene, progress=not args.quiet, threads=args.threads, resume=bool(args.resume),
+                          png=True if args.png else None)
+    except (ValueError, FileNotFoundError) as e:  # found while building (a block, a body, a checkpoint)
+        raise UsageError(str(e)) from None
+    return _report(stats, out)
+
+
+def _dry_run(scene) -> int:
+    from .runner import estimate_seconds
+
+    try:
+        n, steps = scene.cost()
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    mem = n * scene.BYTES_PER_PARTICLE
+    print(f"{scene.name}: {n} particles x {steps} steps = {n * steps:.3g} particle-steps; memory ~{mem / 2**20:.0f} MiB; "
+          f"time ~{estimate_seconds(n, steps):.0f} s at the reference rate (docs/performance.md)")
+    return 0
+
+
+def _report(stats, out: Path) -> int:
     print(json.dumps({k: v for k, v in stats.items() if k not in ("timers_s", "warnings")}, indent=1))
     print("time per phase [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in stats["timers_s"].items()))
+    what = {"particles.pvd": "the snapshots (open in ParaView)", "probes.csv": "the probes against time",
+            "snapshot.png": "a picture of the last state", "summary.json": "this summary",
+            "checkpoint.npz": f"the state reached (sphkit run --resume {out} continues it)"}
+    print(f"wrote into {out}/:")
+    for f, text in what.items():
+        if (out / f).exists():
+            print(f"  {f:15s} {text}")
     if stats.get("signal"):
         return 128 + int(stats["signal"])
     return 0 if stats.get("ok", True) else 1
 
 
 def cmd_plugins(args) -> int:
-    from .plugins import get_registry
+    from .plugins import get_registry, load_errors
 
     reg = get_registry()
     rows = [(e.kind, e.name, e.cls.__module__ + "." + e.cls.__qualname__, e.source, e.cls.reference)
@@ -90,13 +187,33 @@ def cmd_plugins(args) -> int:
             role = getattr(cls, "role", "")
             print(f"    {r[2]}" + (f"  ({role})" if role else ""))
             for fname, f in cls.model_fields.items():
-                print(f"    - {fname} = {f.default!r}: {f.description or ''}")
-    return 0
+                default = ("(required)" if f.is_required() else
+                           repr(f.default_factory()) if f.default_factory is not None else repr(f.default))
+                rng = _field_range(f)
+                print(f"    - {fname} = {default}{f'  {rng}' if rng else ''}: {f.description or ''}")
+    errors = load_errors()
+    for e in errors:
+        print(f"broken: {e}", file=sys.stderr)
+    return 1 if errors else 0
+
+
+def _field_range(f) -> str:
+    """'(> 0, <= 1)' from a pydantic field's constraints; the allowed values of a Literal."""
+    import typing
+
+    ops = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+    parts = [f"{sym} {getattr(m, op)}" for m in f.metadata for op, sym in ops.items() if hasattr(m, op)]
+    if typing.get_origin(f.annotation) is typing.Literal:
+        parts.append("one of " + ", ".join(map(repr, typing.get_args(f.annotation))))
+    return f"({', '.join(parts)})" if parts else ""
 
 
 def cmd_scenes(args) -> int:
-    from .scene import builtin_scenes
+    from .scene import builtin_scenes, field_reference_markdown
 
+    if args.fields:
+        print(field_reference_markdown(), end="")
+        return 0
     for s in builtin_scenes():
         print(s)
     return 0
@@ -150,16 +267,37 @@ def cmd_bench(args) -> int:
 
 
 def main(argv=None) -> int:
+    """The command line; bad input exits 2 with ``error: ...``, Ctrl-C 130, a closed pipe quietly."""
+    try:
+        return _main(argv)
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `sphkit plugins | head`: the reader left; say nothing more
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+def _main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="sphkit", description="sphkit: plugin framework of SPH schemes")
     sub = ap.add_subparsers(dest="cmd")
-    r = sub.add_parser("run", help="run a scene (default: the coarse multi-phase dam break)")
-    r.add_argument("scene", nargs="?", default="dam-break", help="scene file (.toml/.yaml) or built-in name")
+    r = sub.add_parser("run", help="run a scene (default: the quickstart, a coarse multi-phase dam break)")
+    r.add_argument("scene", nargs="?", default="quickstart", help="scene file (.toml/.yaml) or built-in name "
+                                                                  "(sphkit scenes lists them)")
     r.add_argument("--out", help="output directory (overrides output.dir)")
-    r.add_argument("--end-time", type=float, help="simulated end time [s]")
+    r.add_argument("--end-time", type=_positive_time, help="simulated end time [s] (> 0)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene field, e.g. --set dx=0.01 --set scheme.kernel=wendland-c2")
-    r.add_argument("--threads", type=int, help="numba threads (default: all cores)")
+    r.add_argument("--threads", type=_threads, help="numba threads (default: all cores)")
     r.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
+    r.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output directory")
+    r.add_argument("--dry-run", action="store_true", help="print particles, steps, memory and time; run nothing")
+    r.add_argument("--png", action="store_true", help="write a PNG of the last state (default for the quickstart)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=cmd_run)
     p = sub.add_parser("plugins", help="list installed methods and where they came from")
@@ -183,11 +321,13 @@ def main(argv=None) -> int:
     b = sub.add_parser("bench", help="throughput of the standard scenes (measures, never asserts)")
     b.add_argument("--quick", action="store_true", help="tiny scenes, few steps (CI)")
     b.add_argument("--steps", type=int)
-    b.add_argument("--threads", type=int)
+    b.add_argument("--threads", type=_threads)
     b.add_argument("--only", help="run the cases whose label contains this")
     b.add_argument("--out", default="out/bench.json")
     b.set_defaults(fn=cmd_bench)
     s = sub.add_parser("scenes", help="list built-in scenes")
+    s.add_argument("--fields", action="store_true", help="print every scene field as a markdown table "
+                                                        "(the reference in docs/scenes.md)")
     s.set_defaults(fn=cmd_scenes)
     args = ap.parse_args(argv)
     if not getattr(args, "fn", None):

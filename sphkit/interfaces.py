@@ -35,7 +35,7 @@ def _hashable(v):
 class Method(BaseModel, ABC):
     """Base of every pluggable method: validated parameters, a name, and state."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True, allow_inf_nan=False)
     name: ClassVar[str] = ""
     #: the paper or source of the method, shown by ``sphkit plugins``
     reference: ClassVar[str] = ""

@@ -92,19 +92,38 @@ class VTUSeries:
         atomic_write_text(self.pvd_path, text)
 
 
-def snapshot_png(particles, path, scalar="pressure", fluid_only=False, title=None, clim=None):
-    """An off-screen pyvista picture of the particles coloured by ``scalar``."""
-    import pyvista as pv
+def snapshot_png(particles, path, title=None, phase_names=None):
+    """A picture of the particles (matplotlib, no display needed): the heaviest fluid phase coloured by gauge
+    pressure (p minus its smallest value), the other fluid phases light grey, walls and bodies black."""
+    import matplotlib
 
-    pv.OFF_SCREEN = True
-    m = pv.wrap(particle_mesh(particles))
-    if fluid_only:
-        m = m.extract_points(particles.kind == 0, adjacent_cells=False)
-    pl = pv.Plotter(off_screen=True, window_size=(1200, 700))
-    pl.add_mesh(m, scalars=scalar, point_size=3, render_points_as_spheres=False, clim=clim, cmap="viridis")
-    if title:
-        pl.add_text(title, font_size=10)
-    pl.view_xy()
-    pl.screenshot(str(path))
-    pl.close()
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = particles
+    pos = p.pos
+    fluid = p.kind == 0
+    heavy = -1
+    if fluid.any():
+        phases = np.unique(p.phase[fluid])
+        heavy = int(phases[np.argmax([p.rho[fluid & (p.phase == k)].mean() for k in phases])])
+    span = pos.max(axis=0) - pos.min(axis=0)
+    w = 10.0
+    fig, ax = plt.subplots(figsize=(w, max(2.5, w * span[1] / max(span[0], 1e-12)) + 0.8))
+    size = max(0.5, min(20.0, 2.0e4 / max(p.n, 1)))
+    other = fluid & (p.phase != heavy)
+    ax.scatter(pos[other, 0], pos[other, 1], s=size * 0.5, color="0.8", lw=0)
+    ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=size * 0.5, color="k", lw=0)
+    water = fluid & (p.phase == heavy)
+    if water.any():
+        pw = p.p[water] - p.p[water].min()
+        lo, hi = np.percentile(pw, [1, 99])  # a lone spike would wash out the colours
+        sc = ax.scatter(pos[water, 0], pos[water, 1], c=pw, s=size, cmap="viridis", lw=0, vmin=lo, vmax=max(hi, lo + 1e-9))
+        name = phase_names[heavy] if phase_names and heavy < len(phase_names) else f"phase {heavy}"
+        fig.colorbar(sc, ax=ax, shrink=0.8, label=f"{name}: p - p_min [Pa]")
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [m]", ylabel="z [m]", title=title or "")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path

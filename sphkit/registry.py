@@ -25,13 +25,25 @@ KINDS = {
 }
 
 
+def closest(name: str, known) -> str | None:
+    """The known name most like ``name``: compared whole and with each of its dash-separated words
+    (``gausian`` finds ``renormalized-gaussian``); None when nothing is close."""
+    best, score = None, 0.0
+    for k in known:
+        parts = [k, *k.split("-")]
+        s = max(difflib.SequenceMatcher(None, name.lower(), p.lower()).ratio() for p in parts)
+        if s > score:
+            best, score = k, s
+    return best if score >= 0.75 else None
+
+
 class UnknownMethodError(KeyError):
     """A method name that no installed plugin registered."""
 
     def __init__(self, kind, name, known):
         self.kind, self.name, self.known = kind, name, sorted(known)
-        close = difflib.get_close_matches(str(name), self.known, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        close = closest(str(name), self.known)
+        hint = f" Did you mean {close!r}?" if close else ""
         super().__init__(
             f"unknown {kind} {name!r}.{hint} Known {kind} methods: {', '.join(self.known) or '(none)'}"
         )

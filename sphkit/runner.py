@@ -20,6 +20,19 @@ import numpy as np
 
 CHECKPOINT = "checkpoint.npz"
 
+#: throughput used to turn a cost into time: whole multi-phase runs on the 2-core dev machine with 2 threads
+#: and the exact kernel (dam break h_w/dx = 30: 1.66 M particle-steps/s; sinking box l/50: 1.61 M;
+#: docs/performance.md). ``sphkit bench`` times the lattice at t = 0 (2.24 M at h_w/dx = 120).
+REFERENCE_RATE = 1.65e6
+#: wall time of one step that does not scale with the particles (launching the passes, the Python loop) [s]
+STEP_OVERHEAD_S = 2e-4
+
+
+def estimate_seconds(particles: int, steps: int) -> float:
+    """Wall time of a run on the reference machine (2 cores): a fixed cost per step plus the particle-steps
+    at :data:`REFERENCE_RATE`."""
+    return steps * (STEP_OVERHEAD_S + particles / REFERENCE_RATE)
+
 
 def write_checkpoint(path: Path, solver, extra: dict):
     """Atomically write the solver's state (temporary file, then rename)."""
@@ -39,11 +52,43 @@ def write_checkpoint(path: Path, solver, extra: dict):
 
 def read_checkpoint(path: Path) -> dict:
     if not path.exists():
-        raise FileNotFoundError(f"no checkpoint at {path}")
-    with np.load(path, allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"]))
-        meta["particles"] = {k[2:]: z[k] for k in z.files if k.startswith("p_")}
+        raise FileNotFoundError(f"no checkpoint at {path} (a run writes its first within a minute of starting)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            meta["particles"] = {k[2:]: z[k] for k in z.files if k.startswith("p_")}
+    except Exception as e:  # truncated or not a checkpoint: say so instead of a zipfile traceback
+        raise ValueError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e}); it is damaged or not a "
+                         f"sphkit checkpoint") from None
     return meta
+
+
+def scene_fingerprint(scene) -> str:
+    """A hash of what makes a run what it is: the scene without its output settings and end time (both may
+    change when a run is continued)."""
+    import hashlib
+
+    d = scene.model_dump(mode="json")
+    d.pop("output", None)
+    d.pop("end_time", None)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+#: the files a run writes into its directory (removed before a fresh run there)
+RUN_FILES = ("particles_*.vtu", "particles.pvd", "probes.csv", "bodies.csv", "energy.csv", "penetration.csv",
+             "summary.json", "scene.json", CHECKPOINT, "snapshot.png", ".checkpoint.*.tmp", ".*.tmp")
+
+
+def previous_run(out: Path) -> list[Path]:
+    """The files of an earlier run in ``out`` (empty when there is none)."""
+    out = Path(out)
+    return sorted({f for pat in RUN_FILES for f in out.glob(pat)}) if out.is_dir() else []
+
+
+def clean_temporaries(out: Path):
+    """Remove temporary files a killed run left (they are never complete)."""
+    for f in Path(out).glob(".*.tmp"):
+        f.unlink(missing_ok=True)
 
 
 def _json_default(o):
@@ -107,6 +152,13 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         numba.set_num_threads(int(threads))
     out = Path(scene.output.dir)
     out.mkdir(parents=True, exist_ok=True)
+    if resume:
+        clean_temporaries(out)
+    else:  # a fresh run: nothing of an earlier one stays beside it (stale VTUs behind a shorter PVD)
+        for f in previous_run(out):
+            f.unlink(missing_ok=True)
+    for note in scene.notes():
+        print(f"note: {note}")
     t_build = time.perf_counter()
     solver = scene.build()
     t_build = time.perf_counter() - t_build
@@ -131,8 +183,13 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     sched = {"next_out": 0.0, "next_probe": 0.0}
     ckpt_path = out / CHECKPOINT
     body_rows = []
+    fingerprint = scene_fingerprint(scene)
     if resume:
         st = read_checkpoint(ckpt_path)
+        if st.get("fingerprint", fingerprint) != fingerprint:
+            raise ValueError(f"checkpoint {ckpt_path} was written by another scene than {scene.name!r} (its "
+                             f"fingerprint {st['fingerprint']} differs from {fingerprint}: the geometry, physics or "
+                             f"scheme changed); start a fresh run in another directory")
         solver.load_state(st)
         sched.update(st["schedule"])
         if series is not None:
@@ -152,7 +209,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
           f"scheme {solver.scheme}")
 
     def extra():
-        return {"schedule": dict(sched), "series": series.entries if series else [],
+        return {"fingerprint": fingerprint, "schedule": dict(sched), "series": series.entries if series else [],
                 "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
                 "wall_s_total": wall_before + time.perf_counter() - t_run,
                 "observers": {o.name: o.state() for o in observers}}
@@ -174,13 +231,21 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         last_ckpt[0] = time.perf_counter()
 
     last_ckpt = [time.perf_counter()]
+    n_ckpt = [0]
     kevery, kmin = scene.output.checkpoint_every, scene.output.checkpoint_minutes
+
+    def flush_csv():
+        if probes is not None:
+            probes.write_csv(out / "probes.csv")
+        write_bodies()
 
     def callback(s, force=False):
         eps = 1e-9 * s.dt
+        wrote = False
         if series is not None and (force or s.time + eps >= sched["next_out"]):
             series.write(s.time, s.particles)
             sched["next_out"] += every
+            wrote = True
         if (probes is not None or s.bodies) and (force or pevery is None or s.time + eps >= sched["next_probe"]):
             if probes is not None:
                 probes.sample(s)
@@ -190,12 +255,15 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         if not force:  # force: the outputs at t = 0 (observers take theirs in start)
             for o in observers:
                 o.after_step(run)
-        if (kevery and s.step_count % kevery == 0) or (kmin and time.perf_counter() - last_ckpt[0] > 60 * kmin):
-            if probes is not None:
-                probes.write_csv(out / "probes.csv")
-            write_bodies()
+        # the first checkpoint within a minute of the start, then every checkpoint_minutes
+        wait = 60 * (min(kmin, 1.0) if n_ckpt[0] == 0 else kmin)
+        if (kevery and s.step_count % kevery == 0) or (kmin and time.perf_counter() - last_ckpt[0] > wait):
+            flush_csv()
             write_observers()
             checkpoint()
+            n_ckpt[0] += 1
+        elif wrote and not force:  # probes and bodies on disk with every snapshot too
+            flush_csv()
 
     bar = None
     if progress:
@@ -243,9 +311,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         wall = time.perf_counter() - t_run
         if ok and series is not None and (not series.entries or series.entries[-1][0] < solver.time):
             series.write(solver.time, solver.particles)
-        if probes is not None:
-            probes.write_csv(out / "probes.csv")
-        write_bodies()
+        flush_csv()
         write_observers()
         if ok:
             checkpoint()  # the state reached: a finished run or one stopped by a signal
@@ -264,9 +330,9 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
                  warnings=[w[1] for w in solver.warnings[:20]])
     if png if png is not None else scene.output.png:
         try:
-            stats["png"] = str(snapshot_png(solver.particles, out / "snapshot.png",
-                                            title=f"{scene.name} t={solver.time:.3f}s"))
-        except Exception as e:  # no off-screen OpenGL: say so, keep the run
+            stats["png"] = str(snapshot_png(solver.particles, out / "snapshot.png", phase_names=scene.used_phases,
+                                            title=f"{scene.name}, t = {solver.time:.3f} s"))
+        except Exception as e:  # a picture must never cost the run: say so
             stats["png_error"] = f"{type(e).__name__}: {e}"
     atomic_write_text(out / "summary.json", json.dumps(stats, indent=1, default=_json_default))
     return stats

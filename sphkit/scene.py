@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationInfo, field_validator, model_validator
@@ -22,7 +22,7 @@ Vec2 = tuple[float, float]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Box(_Model):
@@ -67,9 +67,11 @@ class Phase(_Model):
 
 
 class Block(_Model):
+    """A rectangle of fluid of one phase (the first block holding a lattice point takes it)."""
+
     phase: str = Field(description="name of a phase defined in [phases]")
-    min: Vec2 | None = None
-    max: Vec2 | None = None
+    min: Vec2 | None = Field(None, description="lower-left corner (x, z) [m]")
+    max: Vec2 | None = Field(None, description="upper-right corner (x, z) [m]")
     fill: bool = Field(False, description="fill the rest of the domain (min/max not given)")
 
     @model_validator(mode="after")
@@ -84,7 +86,11 @@ class Block(_Model):
 
 
 class Walls(_Model):
-    sides: list[Literal["left", "right", "bottom", "top"]] = Field(default_factory=lambda: ["left", "right", "bottom"])
+    """The tank's walls: which sides of the domain are closed."""
+
+    sides: list[Literal["left", "right", "bottom", "top"]] = Field(
+        default_factory=lambda: ["left", "right", "bottom"],
+        description="closed sides, each with scheme.boundary.layers rows of wall particles")
     phase: str | None = Field(None, description="phase whose EOS gives the wall density (default: the densest)")
 
 
@@ -92,26 +98,35 @@ class Probe(_Model):
     """A point probe, or (``size > 0``) the average over a patch of length ``size`` along ``tangent``
     centred on ``position`` (a pressure sensor's face on a wall). Pressure is gauge: p - P0."""
 
-    name: str
-    position: Vec2
-    quantity: Literal["pressure", "density", "velocity_x", "velocity_z"] = "pressure"
-    phase: str | None = None
+    name: str = Field(description="column name in probes.csv")
+    position: Vec2 = Field(description="point, or the patch's centre (x, z) [m]; inside the domain or on its edge")
+    quantity: Literal["pressure", "density", "velocity_x", "velocity_z"] = Field("pressure", description="what is sampled")
+    phase: str | None = Field(None, description="sample only this phase's particles (default: every fluid phase)")
     size: float = Field(0.0, ge=0, description="patch length [m] (0: a point)")
     tangent: Vec2 = Field((0.0, 1.0), description="direction of the patch")
     points: int = Field(9, ge=2, le=200, description="sample points across the patch")
 
+    @model_validator(mode="after")
+    def _tangent(self):
+        if self.size > 0 and math.hypot(*self.tangent) == 0.0:
+            raise ValueError(f"probe {self.name!r}: tangent {self.tangent} has no direction; give a non-zero "
+                             f"vector along the patch (e.g. (0, 1) on a vertical wall)")
+        return self
+
 
 class Output(_Model):
-    dir: str = "out"
+    """What a run writes, and when."""
+
+    dir: str = Field("out", description="output directory")
     every: float = Field(0.05, gt=0, description="simulated time between VTU snapshots [s]")
     probe_every: float | None = Field(None, gt=0, description="simulated time between probe samples [s] "
                                                               "(default: every step)")
-    vtu: bool = True
+    vtu: bool = Field(True, description="write VTU snapshots and the PVD index (ParaView)")
     fields: list[str] = Field(default_factory=list, description="extra per-particle fields of the scheme's terms to "
                                                                 "write into each VTU (e.g. delta_grad_x)")
     energy: bool = Field(False, description="write the energy budget (Eq. 20) as energy.csv, sampled like the "
                                             "probes (sphkit.diagnostics.EnergyObserver)")
-    png: bool = Field(False, description="also write a PNG snapshot (pyvista, off-screen) at the end")
+    png: bool = Field(False, description="also write a PNG picture of the last state (snapshot.png)")
     checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: by time only)")
     checkpoint_minutes: float = Field(10.0, ge=0, description="wall-clock minutes between checkpoints (0: never)")
 
@@ -123,14 +138,14 @@ class Checks(_Model):
     """Health checks every ``every`` steps; each ``stop`` (default), ``warn`` or ``off``."""
 
     every: int = Field(10, ge=1, description="steps between health checks")
-    nonfinite: Action = "stop"
-    outside: Action = "stop"
-    density: Action = "stop"
+    nonfinite: Action = Field("stop", description="NaN or inf in a position, velocity, density or pressure")
+    outside: Action = Field("stop", description="a particle left the domain box (walls and open sides' margin)")
+    density: Action = Field("stop", description="a fluid density outside density_bounds")
     density_bounds: tuple[float, float] = Field((0.8, 1.25), description="allowed rho/rho0 of each phase "
                                                 "(weakly compressible: |drho/rho| ~ Ma^2 ~ 1%)")
-    mach: Action = "warn"
+    mach: Action = Field("warn", description="a fluid speed above mach_max c0")
     mach_max: float = Field(0.3, gt=0, description="largest |v|/c0 (weakly-compressible limit)")
-    courant: Action = "stop"
+    courant: Action = Field("stop", description="dt above the CFL bound courant_max")
     courant_max: float = Field(0.5, gt=0, le=2.0, description="largest dt (c_max + |v|_max) / h")
 
     @model_validator(mode="after")
@@ -147,13 +162,15 @@ class Checks(_Model):
 
 
 class SchemeSpec(_Model):
-    model_config = ConfigDict(extra="forbid", validate_default=True)
-    kernel: str | dict = DEFAULTS["kernel"]
-    formulation: str | dict = DEFAULTS["formulation"]
-    viscosity: str | dict = DEFAULTS["viscosity"]
-    boundary: str | dict = DEFAULTS["boundary"]
-    filter: str | dict = DEFAULTS["filter"]
-    integrator: str | dict = DEFAULTS["integrator"]
+    model_config = ConfigDict(extra="forbid", validate_default=True, allow_inf_nan=False)
+    """The methods, each a registered name or ``{name = ..., parameters}`` (``sphkit plugins -v`` lists them)."""
+
+    kernel: str | dict = Field(DEFAULTS["kernel"], description="smoothing kernel (kind 'kernel')")
+    formulation: str | dict = Field(DEFAULTS["formulation"], description="continuity and pressure gradient (kind 'formulation')")
+    viscosity: str | dict = Field(DEFAULTS["viscosity"], description="viscous term (kind 'viscosity')")
+    boundary: str | dict = Field(DEFAULTS["boundary"], description="wall model (kind 'boundary')")
+    filter: str | dict = Field(DEFAULTS["filter"], description="density filter (kind 'filter'), 'none' for none")
+    integrator: str | dict = Field(DEFAULTS["integrator"], description="time integrator (kind 'integrator')")
     body_force: str | dict = Field(DEFAULTS["body_force"], description="a term (kind 'term') adding the body force")
     terms: list[str | dict] = Field(default_factory=list, description="extra terms (kind 'term'): density "
                                     "diffusion, surface tension, ... e.g. [{name = 'delta-antuono'}]")
@@ -178,24 +195,25 @@ class SchemeSpec(_Model):
 class Scene(_Model):
     """A complete case: geometry, phases, scheme, time, probes and output."""
 
-    model_config = ConfigDict(extra="forbid", validate_default=True)
-    name: str = "scene"
-    dim: Literal[2] = 2
+    model_config = ConfigDict(extra="forbid", validate_default=True, allow_inf_nan=False)
+    name: str = Field("scene", description="label in the output and the progress line")
+    dim: Literal[2] = Field(2, description="dimensions (2: the (x, z) plane)")
     dx: float = Field(gt=0, description="particle spacing [m]")
     domain: Box = Field(description="the fluid region inside the walls [m]")
-    gravity: Vec2 = (0.0, -9.81)
-    phases: dict[str, Phase]
-    walls: Walls = Field(default_factory=Walls)
-    blocks: list[Block] = Field(min_length=1)
-    initial_pressure: str | dict = "hydrostatic"
-    scheme: SchemeSpec = Field(default_factory=SchemeSpec)
+    gravity: Vec2 = Field((0.0, -9.81), description="(g_x, g_z) [m/s^2]")
+    phases: dict[str, Phase] = Field(description="the fluids by name; only phases a block names get particles")
+    walls: Walls = Field(default_factory=Walls, description="the tank's walls")
+    blocks: list[Block] = Field(min_length=1, description="the fluid, as rectangles (blocks may touch, not overlap)")
+    initial_pressure: str | dict = Field("hydrostatic", description="initial pressure method (kind "
+                                         "'initial_pressure'), e.g. 'hydrostatic' or {name = 'dam-break-greco', ...}")
+    scheme: SchemeSpec = Field(default_factory=SchemeSpec, description="the methods")
     dt: float | None = Field(None, gt=0, description="time step [s]; default from cfl")
     cfl: float = Field(0.1, gt=0, le=1.0, description="dt = cfl h / max c0 when dt is not given")
     end_time: float = Field(gt=0, description="simulated time [s]")
-    sort_every: int = Field(50, ge=0)
-    probes: list[Probe] = Field(default_factory=list)
-    output: Output = Field(default_factory=Output)
-    checks: Checks = Field(default_factory=Checks)
+    sort_every: int = Field(50, ge=0, description="re-sort the particles by cell every this many steps (0: never)")
+    probes: list[Probe] = Field(default_factory=list, description="probes written to probes.csv")
+    output: Output = Field(default_factory=Output, description="what is written")
+    checks: Checks = Field(default_factory=Checks, description="health checks")
     bodies: list[dict] = Field(default_factory=list, description="bodies: [{name = 'rigid-2d', ...}]")
 
     _bodies: list = PrivateAttr(default_factory=list)
@@ -240,11 +258,25 @@ class Scene(_Model):
                                      f"{d.min}-{d.max}")
         if sum(b.fill for b in self.blocks) > 1:
             raise ValueError("blocks: at most one block may fill the rest of the domain")
+        boxes = [(k, b) for k, b in enumerate(self.blocks) if not b.fill]
+        for a, (ka, ba) in enumerate(boxes):
+            for kb, bb in boxes[a + 1:]:
+                ox = min(ba.max[0], bb.max[0]) - max(ba.min[0], bb.min[0])
+                oz = min(ba.max[1], bb.max[1]) - max(ba.min[1], bb.min[1])
+                if ox > 1e-9 * self.dx and oz > 1e-9 * self.dx:
+                    raise ValueError(f"blocks[{ka}] and blocks[{kb}] overlap ({ox:.4g} m x {oz:.4g} m); blocks may "
+                                     f"touch but not overlap (use one fill block for 'the rest')")
         if self.walls.phase is not None and self.walls.phase not in self.phases:
             raise ValueError(f"walls.phase: {self.walls.phase!r} is not defined in phases (defined: {', '.join(names)})")
+        d = self.domain
         for k, p in enumerate(self.probes):
             if p.phase is not None and p.phase not in self.phases:
                 raise ValueError(f"probes[{k}].phase: {p.phase!r} is not defined in phases")
+            tol = 1e-9 * max(abs(v) for v in (*d.min, *d.max, 1.0))
+            x, z = p.position
+            if not (d.min[0] - tol <= x <= d.max[0] + tol and d.min[1] - tol <= z <= d.max[1] + tol):
+                raise ValueError(f"probes[{k}].position: {p.position} lies outside the domain {d.min}-{d.max} "
+                                 f"(a probe on a wall face sits on the domain's edge)")
         ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
         if self.dx > ext / 4:
             raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")
@@ -309,15 +341,19 @@ class Scene(_Model):
 
     def make_particles(self, layers: int, eos):
         """Fluid particles by blocks (the first block that holds a point takes it) and wall layers."""
+        self.check_memory(layers)
         dx = self.dx
         used = self.used_phases
         d = self.domain
         pts = self.lattice(d.min, d.max)
         phase = np.full(len(pts), -1, np.int64)
-        for b in self.blocks:
+        for k, b in enumerate(self.blocks):
             if b.fill:
                 continue
             m = (phase < 0) & Box(min=b.min, max=b.max).contains(pts)
+            if not m.any():
+                raise ValueError(f"blocks[{k}]: {b.min}-{b.max} holds no particle centre at dx = {dx} (a block "
+                                 f"narrower than dx makes no particles); enlarge it or refine dx")
             phase[m] = used.index(b.phase)
         for b in self.blocks:
             if b.fill:
@@ -327,6 +363,8 @@ class Scene(_Model):
         for b in bodies:
             keep &= ~b.contains(pts)
         fpos, fphase = pts[keep], phase[keep]
+        if len(fpos) == 0:
+            raise ValueError("blocks: the scene makes no fluid particle (every block is empty or inside a body)")
         rho0 = np.array([e.rho0 for e in eos])
         surface = [float(fpos[fphase == k, 1].max() + dx / 2) if np.any(fphase == k) else d.max[1]
                    for k in range(len(eos))]
@@ -359,6 +397,13 @@ class Scene(_Model):
             bp = b.make_particles(dx, layers)
             if len(bp) == 0:
                 raise ValueError(f"bodies[{k}]: makes no particles at dx = {dx}")
+            walled = [s in self.walls.sides for s in SIDES]
+            lo_ok = [not walled[0] or bp[:, 0].min() > d.min[0], not walled[2] or bp[:, 1].min() > d.min[1]]
+            hi_ok = [not walled[1] or bp[:, 0].max() < d.max[0], not walled[3] or bp[:, 1].max() < d.max[1]]
+            if not all(lo_ok + hi_ok):
+                raise ValueError(f"bodies[{k}]: reaches through a wall of the domain {d.min}-{d.max} (its particles "
+                                 f"span x {bp[:, 0].min():.4g}..{bp[:, 0].max():.4g}, z {bp[:, 1].min():.4g}.."
+                                 f"{bp[:, 1].max():.4g} m); move it inside")
             b.setup(self.gravity, bp, first_id=first)
             first += len(bp)
             blocks.append(dict(pos=bp, kind=np.full(len(bp), BODY), phase=np.full(len(bp), wall_phase),
@@ -371,6 +416,41 @@ class Scene(_Model):
         from .plugins import get_registry
 
         return [get_registry().create("body", dict(b)) for b in self.bodies]
+
+    def notes(self) -> list[str]:
+        """What the scene does that its numbers do not say: a domain or block edge that is not a whole number
+        of dx from the domain's corner is moved to the nearest lattice line."""
+        out = []
+        d, dx = self.domain, self.dx
+        for name, lo, hi in [("domain", d.min, d.max)] + [(f"blocks[{k}]", b.min, b.max)
+                                                          for k, b in enumerate(self.blocks) if not b.fill]:
+            for axis, a, b0 in ((0, lo[0], hi[0]), (1, lo[1], hi[1])):
+                for v in (a, b0):
+                    n = (v - d.min[axis]) / dx
+                    if abs(n - round(n)) > 1e-6:
+                        out.append(f"{name}: {'xz'[axis]} = {v:g} is {n:.3f} dx from the domain corner; the "
+                                   f"particles fill to {d.min[axis] + round(n) * dx:g}")
+        return out
+
+    def estimate_particles(self, layers: int = 3) -> int:
+        """Particles before any is made: the domain's lattice plus the wall layers."""
+        d, dx = self.domain, self.dx
+        nx = round((d.max[0] - d.min[0]) / dx)
+        nz = round((d.max[1] - d.min[1]) / dx)
+        grow = [layers if s in self.walls.sides else 0 for s in SIDES]
+        return int((nx + grow[0] + grow[1]) * (nz + grow[2] + grow[3]))
+
+    #: an upper estimate of the bytes a run holds per particle (particle arrays, neighbour grid, scratch, output)
+    BYTES_PER_PARTICLE: ClassVar[int] = 600
+
+    def check_memory(self, layers: int = 3):
+        """Refuse a scene whose particles would not fit in the memory available, before allocating any."""
+        n = self.estimate_particles(layers)
+        need = n * self.BYTES_PER_PARTICLE
+        avail = _available_memory()
+        if avail is not None and need > avail:
+            raise ValueError(f"dx = {self.dx:g}: about {n:.3g} particles need ~{need / 2**30:.1f} GiB, more than the "
+                             f"{avail / 2**30:.1f} GiB of memory available; coarsen dx")
 
     def cost(self):
         """(particles, steps) of this scene, without compiling anything."""
@@ -414,19 +494,83 @@ class Scene(_Model):
         return out
 
 
+def _available_memory() -> int | None:
+    """Bytes of memory available now (Linux /proc/meminfo), else None."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
 def _read(path: Path) -> dict:
+    if path.is_dir():
+        raise ValueError(f"scene {path} is a directory; give a .toml or .yaml file (or a built-in name: "
+                         f"{', '.join(builtin_scenes())})")
     text = path.read_text()
     if path.suffix in (".yaml", ".yml"):
         import yaml
 
-        return yaml.safe_load(text) or {}
-    if path.suffix == ".toml":
+        try:
+            data = yaml.safe_load(text) or {}
+        except yaml.YAMLError as e:
+            mark = getattr(e, "problem_mark", None)
+            where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            hint = " (YAML indents with spaces, never tabs)" if "\t" in text else ""
+            raise ValueError(f"scene file {path}{where}: not valid YAML: {getattr(e, 'problem', e)}{hint}") from None
+    elif path.suffix == ".toml":
         try:
             import tomllib
         except ModuleNotFoundError:  # Python < 3.11
             import tomli as tomllib
-        return tomllib.loads(text)
-    raise ValueError(f"scene file {path}: unknown format {path.suffix!r}; allowed: .toml, .yaml, .yml")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"scene file {path}: not valid TOML: {e}") from None
+    else:
+        raise ValueError(f"scene file {path}: unknown format {path.suffix!r}; allowed: .toml, .yaml, .yml")
+    if not isinstance(data, dict):
+        raise ValueError(f"scene file {path}: the top level must be a table of fields, got {type(data).__name__}")
+    return data
+
+
+def apply_override(data: dict, key: str, val):
+    """Set the dotted ``key`` (``output.dir``, ``probes.0.position``, ``scheme.kernel.h_over_dx``) in ``data``.
+    A number indexes a list; a method given by name (``kernel = "wendland-c2"``) becomes ``{name = ...}`` when a
+    parameter of it is set. Anything else that cannot hold the key is an error naming it."""
+    node = data
+    parts = key.split(".")
+    for depth, part in enumerate(parts[:-1]):
+        here = ".".join(parts[:depth + 1])
+        if isinstance(node, list):
+            node = node[_index(node, part, here, key)]
+            continue
+        nxt = node.get(part) if isinstance(node, dict) else None
+        if nxt is None:
+            nxt = node.setdefault(part, {})
+        elif isinstance(nxt, str):  # a method by name: its parameters go beside the name
+            nxt = node[part] = {"name": nxt}
+        elif not isinstance(nxt, (dict, list)):
+            raise ValueError(f"--set {key}: {here} is {nxt!r}, which has no field {parts[depth + 1]!r}")
+        node = nxt
+    last = parts[-1]
+    if isinstance(node, list):
+        node[_index(node, last, key, key)] = val
+    else:
+        node[last] = val
+
+
+def _index(node: list, part: str, here: str, key: str) -> int:
+    try:
+        k = int(part)
+    except ValueError:
+        raise ValueError(f"--set {key}: {here.rsplit('.', 1)[0]} is a list; index it with a number "
+                         f"0..{len(node) - 1}, not {part!r}") from None
+    if not -len(node) <= k < len(node):
+        raise ValueError(f"--set {key}: {here} is out of range; the list has {len(node)} item(s)")
+    return k
 
 
 def load_scene(path, overrides: dict | None = None) -> Scene:
@@ -440,13 +584,84 @@ def load_scene(path, overrides: dict | None = None) -> Scene:
             raise FileNotFoundError(f"no scene file {path} (built-in scenes: {', '.join(builtin_scenes())})")
     data = _read(path)
     for key, val in (overrides or {}).items():
-        node = data
         parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node[parts[-1]] = val
+        if len(parts) > 2 and parts[0] == "scheme" and parts[1] in ROLES:  # a parameter of a default method
+            data.setdefault("scheme", {}).setdefault(parts[1], DEFAULTS[parts[1]])
+        apply_override(data, key, val)
     return Scene.model_validate(data)
 
 
 def builtin_scenes() -> list[str]:
     return sorted(p.stem for p in (Path(__file__).parent / "scenes").glob("*.toml"))
+
+
+# --------------------------------------------------------------------------- the field reference (docs/scenes.md)
+def _type_name(ann) -> str:
+    import typing
+
+    origin = typing.get_origin(ann)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in typing.get_args(ann))
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return " or ".join(_type_name(a) for a in typing.get_args(ann))
+    if origin in (list, tuple, dict):
+        args = ", ".join(_type_name(a) for a in typing.get_args(ann) if a is not Ellipsis)
+        return f"{origin.__name__}[{args}]"
+    if ann is type(None):
+        return "none"
+    return getattr(ann, "__name__", str(ann))
+
+
+def _submodel(ann):
+    """(model, suffix) when ``ann`` is a model, a list of models or a dict of models; else (None, '')."""
+    import typing
+
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann, ""
+    args = typing.get_args(ann)
+    if typing.get_origin(ann) is list and args and isinstance(args[0], type) and issubclass(args[0], BaseModel):
+        return args[0], "[]"
+    if typing.get_origin(ann) is dict and len(args) == 2 and isinstance(args[1], type) and issubclass(args[1], BaseModel):
+        return args[1], ".<name>"
+    return None, ""
+
+
+def field_reference(model=None, prefix: str = "") -> list[tuple[str, str, str, str]]:
+    """(key, type, default, description with its constraints) for every field of a scene, nested models
+    walked (``blocks[].phase``, ``phases.<name>.eos``): the table of docs/scenes.md is generated from it."""
+    from pydantic_core import PydanticUndefined
+
+    model = model or Scene
+    rows = []
+    for name, f in model.model_fields.items():
+        key = prefix + name
+        sub, suffix = _submodel(f.annotation)
+        if f.is_required():
+            default = "required"
+        elif f.default_factory is not None:
+            try:
+                default = repr(f.default_factory())
+            except TypeError:
+                default = "(see below)"
+        else:
+            default = repr(f.default) if f.default is not PydanticUndefined else ""
+        ops = {"gt": ">", "ge": ">=", "lt": "<", "le": "<=", "min_length": "at least"}
+        cons = [f"{sym} {getattr(m, op)}" for m in f.metadata for op, sym in ops.items() if hasattr(m, op)]
+        desc = (f.description or (sub.__doc__ or "").strip().split("\n")[0] if sub else f.description or "")
+        if cons:
+            desc = f"{desc} ({', '.join(cons)})" if desc else f"({', '.join(cons)})"
+        if sub is not None and sub is not model:
+            kind = {"[]": "list of tables", ".<name>": "tables by name"}.get(suffix, "table")
+            rows.append((key + suffix, kind, "required" if f.is_required() else "see below", desc))
+            rows.extend(field_reference(sub, key + suffix + "."))
+        else:
+            rows.append((key, _type_name(f.annotation), default, desc))
+    return rows
+
+
+def field_reference_markdown() -> str:
+    lines = ["| key | type | default | meaning |", "|---|---|---|---|"]
+    for key, typ, default, desc in field_reference():
+        cell = lambda s: str(s).replace("|", "\\|")  # noqa: E731
+        lines.append(f"| `{key}` | {cell(typ)} | {cell(default)} | {cell(desc)} |")
+    return "\n".join(lines) + "\n"

@@ -24,7 +24,7 @@ _chk = {}
 
 #: the health checks, their default action and bound (a scene's ``checks`` overrides them)
 CHECKS = {
-    "nonfinite": ("stop", None),             # NaN or inf in position, velocity or density
+    "nonfinite": ("stop", None),             # NaN or inf in position, velocity, density or pressure
     "outside": ("stop", None),               # a particle left the neighbour-grid box
     "density": ("stop", (0.8, 1.25)),         # rho / rho0 of its phase outside these bounds
     "mach": ("warn", 0.3),                   # max |v| / c0 of a fluid particle's phase
@@ -35,7 +35,7 @@ CHECKS = {
 def _check_kernel():
     if not _chk:
         @jit
-        def scan(pos, vel, rho, kind, phase, rho0, c0, lo0, lo1, hi0, hi1):
+        def scan(pos, vel, rho, prs, kind, phase, rho0, c0, lo0, lo1, hi0, hi1):
             # returns (first non-finite, first outside, index of min rho/rho0, index of max rho/rho0,
             #          index of max Mach, max speed); -1 where none
             n = pos.shape[0]
@@ -50,7 +50,7 @@ def _check_kernel():
             vmax = 0.0
             for i in range(n):
                 if not (np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1]) and np.isfinite(vel[i, 0])
-                        and np.isfinite(vel[i, 1]) and np.isfinite(rho[i])):
+                        and np.isfinite(vel[i, 1]) and np.isfinite(rho[i]) and np.isfinite(prs[i])):
                     if bad < 0:
                         bad = i
                     continue
@@ -220,11 +220,11 @@ class Solver:
         ``stop`` raises :class:`SimulationError`; ``warn`` records and prints it once."""
         p = self.particles
         lo, hi = self.box
-        bad, out, imin, imax, imach, vmax = _check_kernel()(p.pos, p.vel, p.rho, p.kind, p.phase, self._rho0,
+        bad, out, imin, imax, imach, vmax = _check_kernel()(p.pos, p.vel, p.rho, p.p, p.kind, p.phase, self._rho0,
                                                             self._c0, lo[0], lo[1], hi[0], hi[1])
         found = []
         if bad >= 0:
-            found.append(("nonfinite", "non-finite position, velocity or density", bad))
+            found.append(("nonfinite", "non-finite position, velocity, density or pressure", bad))
         if out >= 0:
             found.append(("outside", f"particle left the domain box {lo.tolist()}-{hi.tolist()}", out))
         dlo, dhi = self.checks["density"][1]

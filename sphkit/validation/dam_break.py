@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import Observer
+from ..runner import REFERENCE_RATE, Observer
 
 H_W = 0.6
 G = 9.81
@@ -292,10 +292,6 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
             plt.close(fig)
 
 
-#: throughput used to turn a skipped run's cost into hours: whole multi-phase runs on the 2-core dev machine with
-#: 2 threads and the exact kernel (dam break h_w/dx = 30: 1.66 M; sinking box l/50: 1.61 M; docs/performance.md).
-#: `sphkit bench` times the lattice at t = 0 (2.24 M at h_w/dx = 120), which has 11.5% fewer pairs than the flow.
-REFERENCE_RATE = 1.65e6
 
 
 def skip_note(cost, max_cost):

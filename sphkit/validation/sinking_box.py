@@ -77,8 +77,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                 run_scene(scene, progress=progress, resume=resume)
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())
-            # wall time and rate over every call that made the run (a summary older than session 4 has only
-            # its last call's)
+            # wall time and rate over every call that made the run (an older summary has only its last call's)
             row = {"variant": v, "resolution": r, "particles": st["particles"], "steps": st["steps"],
                    "wall_s": st.get("wall_s_total", st["wall_s"]),
                    "particle_steps_per_s": st.get("particle_steps_per_s_total", st["particle_steps_per_s"])}

@@ -1,0 +1,193 @@
+"""Bad input on the command line: every case is refused with exit status 2 and a message that names the
+field, file or option (never a traceback), or made to behave. One row per case, so none regresses."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sphkit.cli import main
+
+SMALL = dict(
+    name="small", dx=0.05, end_time=0.01, domain={"min": [0.0, 0.0], "max": [1.0, 0.6]},
+    phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 20.0}}},
+    blocks=[{"phase": "water", "min": [0.0, 0.0], "max": [0.4, 0.3]}],
+)
+
+
+def _scene(tmp, name="s", **changes):
+    d = json.loads(json.dumps(SMALL))
+    for k, v in changes.items():
+        d[k] = v
+    d["output"] = {"dir": str(tmp / f"out-{name}"), **d.get("output", {})}
+    f = tmp / f"{name}.yaml"
+    f.write_text(yaml.safe_dump(d))
+    return f
+
+
+def _rc(argv, capsys):
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as e:  # argparse refuses with SystemExit(2)
+        rc = e.code
+    out = capsys.readouterr()
+    return rc, out.out + out.err
+
+
+def _probe(**kw):
+    return [{"name": "p", "position": [0.5, 0.1], **kw}]
+
+
+# (id, build(tmp) -> argv, expected message fragment)
+CASES = [
+    ("block-smaller-than-dx", lambda t: ["run", _scene(t, blocks=[{"phase": "water", "min": [0, 0],
+                                                                   "max": [0.01, 0.01]}])], "blocks[0]"),
+    ("overlapping-blocks", lambda t: ["run", _scene(t, blocks=SMALL["blocks"] + [
+        {"phase": "water", "min": [0.2, 0.1], "max": [0.5, 0.4]}])], "overlap"),
+    ("probe-outside", lambda t: ["run", _scene(t, probes=[{"name": "p", "position": [5.0, 0.1]}])],
+     "probes[0].position"),
+    ("probe-tangent-zero", lambda t: ["run", _scene(t, probes=_probe(size=0.05, tangent=[0.0, 0.0]))], "tangent"),
+    ("body-outside-tank", lambda t: ["run", _scene(t, bodies=[{"name": "rigid-2d", "center": [2.0, 0.3],
+                                                               "width": 0.2, "height": 0.2}])], "bodies[0]"),
+    ("end-time-negative", lambda t: ["run", _scene(t), "--end-time", "-1"], "--end-time"),
+    ("end-time-zero", lambda t: ["run", _scene(t), "--end-time", "0"], "--end-time"),
+    ("end-time-inf", lambda t: ["run", _scene(t), "--set", "end_time=inf"], "end_time"),
+    ("end-time-nan", lambda t: ["run", _scene(t), "--set", "end_time=NaN"], "end_time"),
+    ("threads-zero", lambda t: ["run", _scene(t), "--threads", "0"], "--threads"),
+    ("threads-too-many", lambda t: ["run", _scene(t), "--threads", "100000"], "--threads"),
+    ("yaml-tab", lambda t: ["run", _write(t / "tab.yaml", "name: x\n\tdx: 0.1\n")], "tabs"),
+    ("yaml-syntax", lambda t: ["run", _write(t / "bad.yaml", "name: [x\n")], "line 2"),
+    ("toml-syntax", lambda t: ["run", _write(t / "bad.toml", "name = \n")], "not valid TOML"),
+    ("scene-is-directory", lambda t: ["run", t], "is a directory"),
+    ("scene-missing", lambda t: ["run", t / "nothing.toml"], "built-in scenes"),
+    ("set-list-index-out-of-range", lambda t: ["run", "quickstart", "--set", "probes.7.position=[1,2]",
+                                               "--dry-run"], "probes.7"),
+    ("set-list-not-a-number", lambda t: ["run", "quickstart", "--set", "probes.x.size=0.1", "--dry-run"],
+     "index it with a number"),
+    ("set-into-a-scalar", lambda t: ["run", "quickstart", "--set", "dx.value=1", "--dry-run"], "dx"),
+    ("set-unknown-method-parameter", lambda t: ["run", "quickstart", "--set", "scheme.kernel.h_over=1.5",
+                                                "--dry-run"], "h_over"),
+    ("set-without-equals", lambda t: ["run", "quickstart", "--set", "dx", "--dry-run"], "KEY=VALUE"),
+    ("out-not-writable", lambda t: ["run", _scene(t), "--out", "/proc/sphkit-cannot-write"], "cannot write"),
+    ("dx-needs-too-much-memory", lambda t: ["run", _scene(t), "--set", "dx=2e-6"], "memory"),
+    ("resume-not-a-run-directory", lambda t: ["run", "--resume", t], "no scene.json"),
+    ("resume-with-set", lambda t: ["run", "--resume", t, "--set", "dx=0.1"], "--set"),
+    ("unknown-kernel-did-you-mean", lambda t: ["run", "quickstart", "--set", "scheme.kernel=gausian", "--dry-run"],
+     "renormalized-gaussian"),
+]
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_refused_with_a_named_message(case, tmp_path, capsys):
+    name, build, fragment = case
+    rc, text = _rc(build(tmp_path), capsys)
+    assert rc == 2, text
+    assert fragment in text, text
+    assert "Traceback" not in text
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """A few steps of the small tank, run to its end (it leaves a checkpoint)."""
+    t = tmp_path_factory.mktemp("runs")
+    f = _scene(t, "done", end_time=0.004)
+    assert main(["run", str(f), "-q"]) == 0
+    return t / "out-done", f
+
+
+def test_used_output_directory_is_refused_then_overwritten(finished_run, capsys):
+    out, f = finished_run
+    rc, text = _rc(["run", f, "-q"], capsys)
+    assert rc == 2 and "--overwrite" in text and "--resume" in text
+    stale = out / "particles_000099.vtu"
+    stale.write_text("stale")
+    rc, text = _rc(["run", f, "-q", "--overwrite"], capsys)
+    assert rc == 0, text
+    assert not stale.exists()  # nothing of the earlier run stays beside the new one
+
+
+def test_resume_refuses_a_damaged_checkpoint_a_broken_scene_and_another_scene(finished_run, tmp_path, capsys):
+    import shutil
+
+    out, _ = finished_run
+    for label, damage, fragment in [
+        ("trunc", lambda d: (d / "checkpoint.npz").write_bytes((out / "checkpoint.npz").read_bytes()[:500]),
+         "damaged"),
+        ("json", lambda d: (d / "scene.json").write_text("{"), "not valid JSON"),
+        ("other", lambda d: (d / "scene.json").write_text(json.dumps(
+            {**json.loads((out / "scene.json").read_text()), "gravity": [0.0, -5.0]})), "another scene"),
+        ("nockpt", lambda d: (d / "checkpoint.npz").unlink(), "no checkpoint.npz"),
+    ]:
+        d = tmp_path / label
+        shutil.copytree(out, d)
+        damage(d)
+        rc, text = _rc(["run", "--resume", d, "-q", "--end-time", "0.01"], capsys)
+        assert rc == 2 and fragment in text and "Traceback" not in text, (label, text)
+
+
+def test_orphan_temporary_files_are_removed_on_resume(finished_run, tmp_path, capsys):
+    import shutil
+
+    out, _ = finished_run
+    d = tmp_path / "orphan"
+    shutil.copytree(out, d)
+    orphan = d / ".checkpoint.abc123.tmp"
+    orphan.write_bytes(b"half")
+    rc, text = _rc(["run", "--resume", d, "-q", "--end-time", "0.006"], capsys)
+    assert rc == 0, text
+    assert not orphan.exists()
+
+
+def test_dry_run_prints_the_cost_line(capsys):
+    rc, text = _rc(["run", "--dry-run"], capsys)
+    assert rc == 0
+    assert "quickstart:" in text and "particles x" in text and "particle-steps" in text and "memory" in text
+
+
+def _fake_dist(site: Path, name: str, entry: str, module: str | None = None, code: str = ""):
+    info = site / f"{name}-0.1.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[sphkit]\n{name} = {entry}\n")
+    if module:
+        (site / f"{module}.py").write_text(code)
+
+
+def test_a_broken_third_party_plugin_leaves_the_others_usable(tmp_path):
+    """An import error and a misspelled hook, each in an installed package: both are named, nothing dies."""
+    site = tmp_path / "site"
+    _fake_dist(site, "brokenimport", "sphkit_no_such_module_xyz")
+    _fake_dist(site, "typohook", "typo_plugin_xyz", "typo_plugin_xyz",
+               "from sphkit.hookspecs import hookimpl\n\n@hookimpl\ndef sphkit_regster(registry):\n    pass\n")
+    env = {**os.environ, "PYTHONPATH": str(site) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    p = subprocess.run([sys.executable, "-m", "sphkit.cli", "plugins"], env=env, capture_output=True, text=True)
+    assert p.returncode == 1
+    assert "renormalized-gaussian" in p.stdout  # the built-ins are all there
+    assert "brokenimport" in p.stderr and "cannot be imported" in p.stderr
+    assert "sphkit_regster" in p.stderr and "not a sphkit hook" in p.stderr
+    assert "Traceback" not in p.stderr
+    p = subprocess.run([sys.executable, "-m", "sphkit.cli", "run", "--dry-run"], env=env, capture_output=True,
+                       text=True)
+    assert p.returncode == 0 and "quickstart:" in p.stdout and "warning: plugin" in p.stderr
+
+
+def test_plugins_into_a_closed_pipe_is_quiet():
+    p = subprocess.run(f"{sys.executable} -m sphkit.cli plugins -v | head -n 1", shell=True, capture_output=True,
+                       text=True)
+    assert p.stdout.strip() and "BrokenPipe" not in p.stderr and "Traceback" not in p.stderr
+
+
+def test_plugins_verbose_shows_required_fields_and_ranges(capsys):
+    rc, text = _rc(["plugins", "-v"], capsys)
+    assert rc == 0
+    assert "PydanticUndefined" not in text
+    assert "rho0 = (required)  (> 0)" in text
