@@ -154,3 +154,94 @@ class PenetrationObserver(Observer):
     def write(self, run):
         lines = ["t,count_beyond_half_dx,deepest_dx"] + [f"{t:.6g},{n},{d:.4f}" for t, n, d in self.rows]
         atomic_write_text(run.out / "penetration.csv", "\n".join(lines) + "\n")
+
+
+# --------------------------------------------------------------------------- free-surface gauges and the front
+def water_level(pos, x: float, dx: float) -> float:
+    """The free surface at ``x``: the top (+ dx/2) of the continuous column of ``pos`` within dx of ``x``,
+    walked up from its lowest particle (a gap of more than 2 dx ends it: spray above is not the surface).
+    NaN when no particle is there (a dry gauge)."""
+    z = np.sort(pos[np.abs(pos[:, 0] - x) <= dx, 1])
+    if z.size == 0:
+        return float("nan")
+    gaps = np.nonzero(np.diff(z) > 2.0 * dx)[0]
+    top = z[gaps[0]] if gaps.size else z[-1]
+    return float(top + 0.5 * dx)
+
+
+def front_position(pos, dx: float, direction: int = 1) -> float:
+    """The front of a body of fluid along x (``direction`` +1: its largest x; -1: its smallest): the outermost
+    particle with at least two others within 2 dx behind it along x (a lone droplet ahead is not the front)."""
+    if len(pos) == 0:
+        return float("nan")
+    x = np.sort(direction * pos[:, 0])
+    if x.size < 3:
+        return float(direction * x[-1])
+    ok = np.nonzero(x[2:] - x[:-2] <= 2.0 * dx)[0]
+    return float(direction * (x[ok[-1] + 2] if ok.size else x[-1]))
+
+
+class _Sampled(Observer):
+    """An observer sampled every ``every`` simulated seconds (every step when None) into rows."""
+
+    def __init__(self, every: float | None = None):
+        self.every = every
+        self.rows = []
+
+    def start(self, run):
+        self.rows.append(self.sample(run))
+
+    def resume(self, run, state):
+        self.rows = [list(r) for r in state.get("rows", [])]
+
+    def after_step(self, run):
+        s = run.solver
+        stride = 1 if self.every is None else max(1, int(round(self.every / s.dt)))
+        if s.step_count % stride == 0:
+            self.rows.append(self.sample(run))
+
+    def state(self):
+        return {"rows": self.rows}
+
+    def _write(self, path, header):
+        lines = [",".join(header)] + [",".join(f"{v:.8g}" for v in r) for r in self.rows]
+        atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+class GaugeObserver(_Sampled):
+    """Free-surface gauges (the scene's ``[[gauges]]``): the level z of ``phase`` at each gauge's x
+    (:func:`water_level`); writes ``gauges.csv`` (t, one column per gauge, NaN when dry)."""
+
+    name = "gauges"
+
+    def __init__(self, gauges, every: float | None = None):
+        super().__init__(every)
+        self.gauges = list(gauges)  # (name, x, phase index)
+
+    def sample(self, run):
+        p, dx = run.solver.particles, run.solver.dx
+        fl = p.kind == FLUID
+        return [run.solver.time] + [water_level(p.pos[fl & (p.phase == k)], x, dx) for _, x, k in self.gauges]
+
+    def write(self, run):
+        self._write(run.out / "gauges.csv", ["t"] + [g[0] for g in self.gauges])
+
+
+class FrontObserver(_Sampled):
+    """The front of the heaviest phase along +x and its highest point (the scene's ``output.front``);
+    writes ``front.csv`` (t, x_front, z_max)."""
+
+    name = "front"
+
+    def __init__(self, phase: int, every: float | None = None):
+        super().__init__(every)
+        self.phase = int(phase)
+
+    def sample(self, run):
+        p, dx = run.solver.particles, run.solver.dx
+        m = (p.kind == FLUID) & (p.phase == self.phase)
+        pos = p.pos[m]
+        return [run.solver.time, front_position(pos, dx), float(pos[:, 1].max() + 0.5 * dx) if len(pos) else np.nan]
+
+    def write(self, run):
+        self._write(run.out / "front.csv", ["t", "x_front", "z_max"])

@@ -59,6 +59,38 @@ def particle_mesh(particles, fields=()):
     return meshio.Mesh(pts, cells, point_data=data)
 
 
+_LERP = ("pos", "vel", "p", "rho")
+
+
+def keep_state(particles, fields=()) -> dict:
+    """A copy of what a snapshot writes (the fields interpolated in time, and the ids that align them)."""
+    out = {k: getattr(particles, k).copy() for k in _LERP + ("ids",)}
+    out["extra"] = {f: particles.extra_field(f).copy() for f in fields}
+    return out
+
+
+class _Between:
+    """The particles at a time between two steps: each interpolated field ``(1 - w) before + w after``, matched
+    by particle id (a re-sort between the two steps permutes the arrays); kinds and phases from ``after``."""
+
+    def __init__(self, before: dict, after, w: float, fields=()):
+        where = np.empty(after.n, np.int64)
+        where[before["ids"]] = np.arange(after.n)
+        k = where[after.ids]
+        for name in _LERP:
+            setattr(self, name, (1.0 - w) * before[name][k] + w * getattr(after, name))
+        self._extra = {f: (1.0 - w) * before["extra"][f][k] + w * after.extra_field(f) for f in fields}
+        self.n, self.dim, self.kind, self.phase, self.ids = after.n, after.dim, after.kind, after.phase, after.ids
+
+    def extra_field(self, name):
+        return self._extra[name]
+
+
+def between(before: dict, after, w: float, fields=()):
+    """The particles ``w`` of the way from the state ``before`` (:func:`keep_state`) to ``after`` (0 <= w <= 1)."""
+    return _Between(before, after, float(w), fields)
+
+
 class VTUSeries:
     """Writes ``<name>_<k>.vtu`` snapshots and keeps ``<name>.pvd`` up to date."""
 

@@ -76,6 +76,7 @@ def scene_fingerprint(scene) -> str:
 
 #: the files a run writes into its directory (removed before a fresh run there)
 RUN_FILES = ("particles_*.vtu", "particles.pvd", "probes.csv", "bodies.csv", "energy.csv", "penetration.csv",
+             "gauges.csv", "front.csv",
              "summary.json", "scene.json", CHECKPOINT, "snapshot.png", ".checkpoint.*.tmp", ".*.tmp")
 
 
@@ -142,7 +143,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
     of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
     (resumes included)."""
-    from .output import VTUSeries, atomic_write_text, snapshot_png
+    from .output import VTUSeries, atomic_write_text, between, keep_state, snapshot_png
     from .probes import ProbeSet
     from .solver import SimulationError
 
@@ -174,6 +175,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         from .diagnostics import EnergyObserver
 
         observers.insert(0, EnergyObserver(every=scene.output.probe_every))
+    observers.extend(scene.observers())
     names = [o.name for o in observers]
     if len(set(names)) != len(names):
         raise ValueError(f"observers: names must be unique, got {names}")
@@ -239,13 +241,32 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
             probes.write_csv(out / "probes.csv")
         write_bodies()
 
+    kept = {}  # the state one step before an output time, for the snapshot at exactly that time
+
     def callback(s, force=False):
         eps = 1e-9 * s.dt
         wrote = False
-        if series is not None and (force or s.time + eps >= sched["next_out"]):
+        if series is not None and force:
             series.write(s.time, s.particles)
             sched["next_out"] += every
             wrote = True
+        elif series is not None and s.time + eps >= sched["next_out"]:
+            # snapshots at exactly the output times: interpolated in time between the two steps around
+            # each (the step itself is never shortened, so the run is the same with any output interval)
+            while s.time + eps >= sched["next_out"]:
+                t_out = sched["next_out"]
+                t0 = kept.get("t")
+                if t0 is not None and t0 < t_out - eps and s.time - t_out > eps:
+                    series.write(t_out, between(kept["state"], s.particles, (t_out - t0) / (s.time - t0),
+                                                scene.output.fields))
+                else:  # the step landed on it (or a resume lost the state before it)
+                    series.write(s.time, s.particles)
+                sched["next_out"] += every
+            wrote = True
+        if series is not None and s.time + s.dt + eps >= sched["next_out"]:
+            kept["t"], kept["state"] = s.time, keep_state(s.particles, scene.output.fields)
+        else:
+            kept.clear()
         if (probes is not None or s.bodies) and (force or pevery is None or s.time + eps >= sched["next_probe"]):
             if probes is not None:
                 probes.sample(s)

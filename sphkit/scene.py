@@ -114,6 +114,14 @@ class Probe(_Model):
         return self
 
 
+class Gauge(_Model):
+    """A free-surface gauge: the level of a phase at one x, written to gauges.csv (sphkit.diagnostics)."""
+
+    name: str = Field(description="column name in gauges.csv")
+    x: float = Field(description="where the level is read [m]")
+    phase: str | None = Field(None, description="the phase whose surface is read (default: the densest)")
+
+
 class Output(_Model):
     """What a run writes, and when."""
 
@@ -127,6 +135,8 @@ class Output(_Model):
     energy: bool = Field(False, description="write the energy budget (Eq. 20) as energy.csv, sampled like the "
                                             "probes (sphkit.diagnostics.EnergyObserver)")
     png: bool = Field(False, description="also write a PNG picture of the last state (snapshot.png)")
+    front: bool = Field(False, description="write the front of the densest phase (largest x) and its highest "
+                                           "point as front.csv, sampled like the probes")
     checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: by time only)")
     checkpoint_minutes: float = Field(10.0, ge=0, description="wall-clock minutes between checkpoints (0: never)")
 
@@ -212,6 +222,7 @@ class Scene(_Model):
     end_time: float = Field(gt=0, description="simulated time [s]")
     sort_every: int = Field(50, ge=0, description="re-sort the particles by cell every this many steps (0: never)")
     probes: list[Probe] = Field(default_factory=list, description="probes written to probes.csv")
+    gauges: list[Gauge] = Field(default_factory=list, description="free-surface gauges written to gauges.csv")
     output: Output = Field(default_factory=Output, description="what is written")
     checks: Checks = Field(default_factory=Checks, description="health checks")
     bodies: list[dict] = Field(default_factory=list, description="bodies: [{name = 'rigid-2d', ...}]")
@@ -269,6 +280,11 @@ class Scene(_Model):
         if self.walls.phase is not None and self.walls.phase not in self.phases:
             raise ValueError(f"walls.phase: {self.walls.phase!r} is not defined in phases (defined: {', '.join(names)})")
         d = self.domain
+        for k, g in enumerate(self.gauges):
+            if g.phase is not None and g.phase not in self.phases:
+                raise ValueError(f"gauges[{k}].phase: {g.phase!r} is not defined in phases (defined: {', '.join(names)})")
+            if not d.min[0] <= g.x <= d.max[0]:
+                raise ValueError(f"gauges[{k}].x: {g.x} lies outside the domain's x range {d.min[0]}..{d.max[0]}")
         for k, p in enumerate(self.probes):
             if p.phase is not None and p.phase not in self.phases:
                 raise ValueError(f"probes[{k}].phase: {p.phase!r} is not defined in phases")
@@ -483,6 +499,21 @@ class Scene(_Model):
                               box=box, dt=self.dt, cfl=self.cfl, sort_every=self.sort_every,
                               check_every=self.checks.every, checks=self.checks.for_solver(), bodies=self._bodies)
         return solver
+
+    def observers(self) -> list:
+        """The observers the scene asks for (gauges, the front), sampled like the probes."""
+        from .diagnostics import FrontObserver, GaugeObserver
+
+        eos = self.make_eos()
+        used = self.used_phases
+        heavy = int(np.argmax([e.rho0 for e in eos]))
+        out = []
+        if self.gauges:
+            out.append(GaugeObserver([(g.name, g.x, used.index(g.phase) if g.phase in used else heavy)
+                                      for g in self.gauges], every=self.output.probe_every))
+        if self.output.front:
+            out.append(FrontObserver(heavy, every=self.output.probe_every))
+        return out
 
     def probe_specs(self):
         used = self.used_phases

@@ -1,4 +1,5 @@
-"""examples/: the third-party plugin package registers its term through the public hook and its scene runs."""
+"""examples/: the third-party plugin package registers its term through the public hook and its scene runs; the
+scripts (a scheme composed in Python, a scene file, post-processing with pyvista) run."""
 
 import sys
 try:
@@ -61,3 +62,29 @@ def test_example_term_runs_its_scene_and_damps(damping_plugin, tmp_path):
 def test_example_term_validates_its_parameters(damping_plugin):
     with pytest.raises(ValueError, match="x1"):
         damping_plugin.DampingZone(x0=1.0, x1=0.5)
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _script(*args, cwd=None):
+    import subprocess
+
+    p = subprocess.run([sys.executable, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return p.stdout
+
+
+def test_compose_scheme_example_runs_both_schemes():
+    out = _script(EXAMPLES / "compose_scheme.py", "--end-time", "0.01")
+    assert out.count("floor p / rho g (H - z)") == 2
+    assert "delta-renormalisation" in out  # the swapped-in term brought its pre-pass
+
+
+def test_scene_file_example_then_pyvista_postprocessing(tmp_path):
+    out = _script(EXAMPLES / "run_scene.py", "--end-time", "0.05", "--out", tmp_path / "run")
+    assert "low-dam-break:" in out and "ok = True" in out and "gauge H1: level" in out
+    out = _script(EXAMPLES / "postprocess_pyvista.py", tmp_path / "run")
+    rows = np.loadtxt(tmp_path / "run" / "postprocess.csv", delimiter=",", skiprows=1)
+    assert rows.shape[1] == 4 and rows[-1, 1] > rows[0, 1]  # the front moved downstream
+    assert (tmp_path / "run" / "postprocess.png").exists()
