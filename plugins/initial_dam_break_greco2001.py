@@ -16,19 +16,24 @@ class DamBreakGreco(InitialPressure):
 
     name = "dam-break-greco"
     reference = "Cao et al. Eq. 19; Greco 2001 (thesis); Pohle 1950"
-    front: float = Field(description="x of the column's front face [m]")
-    height: float = Field(gt=0, description="column height h_w [m]")
+    front: float | None = Field(None, description="x of the column's front face [m] (default: the heavy "
+                                                  "phase's largest x + dx/2, the face of its block)")
+    height: float | None = Field(None, gt=0, description="column height h_w [m] (default: the heavy phase's "
+                                                         "free surface above the floor)")
     floor: float = Field(0.0, description="z of the floor [m]")
     terms: int = Field(1000, ge=1, le=100000, description="terms of the series (the paper: 1001)")
 
-    def heavy_np(self, x, z, chunk=4096):
+    def heavy_np(self, x, z, chunk=4096, front=None, height=None):
         """Eq. 19 / (rho g h), summed over the series in chunks of particles (memory ~ chunk x terms)."""
-        h = self.height
+        h = self.height if height is None else height
+        front = self.front if front is None else front
+        if h is None or front is None:
+            raise ValueError("dam-break-greco: front and height are needed (given, or taken from the scene)")
         x = np.atleast_1d(np.asarray(x, float))
         z = np.atleast_1d(np.asarray(z, float))
         x, z = np.broadcast_arrays(x, z)
         shape = x.shape
-        xx = np.minimum(x.ravel() - self.front, 0.0)
+        xx = np.minimum(x.ravel() - front, 0.0)
         zz = z.ravel() - self.floor
         k = 2 * np.arange(self.terms + 1) + 1.0
         series = np.empty(xx.size)
@@ -43,5 +48,7 @@ class DamBreakGreco(InitialPressure):
         heavy = int(np.argmax(rho0))
         p = rho0[phase] * g * (info["top"] - pos[:, 1])
         hv = phase == heavy
-        p[hv] = rho0[heavy] * g * self.height * self.heavy_np(pos[hv, 0], pos[hv, 1])
+        front = self.front if self.front is not None else info["front"][heavy]
+        height = self.height if self.height is not None else info["surface"][heavy] - self.floor
+        p[hv] = rho0[heavy] * g * height * self.heavy_np(pos[hv, 0], pos[hv, 1], front=front, height=height)
         return p

@@ -290,18 +290,22 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=nsteps, unit="step", dynamic_ncols=True, mininterval=1.0, desc=label)
+        # the bar runs over simulated time (its ETA is the run's), the postfix gives the step and the rate
+        bar = tqdm(total=float(scene.end_time), initial=float(solver.time), unit="s (sim)", dynamic_ncols=True,
+                   mininterval=1.0, desc=label or scene.name, bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s "
+                   "[{elapsed}<{remaining}{postfix}]")
     t_run = time.perf_counter()
     last = [t_run, solver.step_count]
+    step_end = solver.step_count + nsteps
 
     def tick(s):
         if bar is None:
             return
-        bar.update(1)
         now = time.perf_counter()
-        if now - last[0] > 2.0:
+        if now - last[0] > 1.0:
             rate = p.n * (s.step_count - last[1]) / (now - last[0])
-            bar.set_postfix_str(f"t={s.time:.4f}s {rate / 1e6:.2f}M pst/s")
+            bar.n = min(s.time, float(scene.end_time))
+            bar.set_postfix_str(f"step {s.step_count}/{step_end}, {rate / 1e6:.2f} M particle-steps/s")
             last[0], last[1] = now, s.step_count
 
     received = []
@@ -328,6 +332,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         for sig, h in old.items():
             signal.signal(sig, h)
         if bar is not None:
+            bar.n = min(solver.time, float(scene.end_time))
+            bar.refresh()
             bar.close()
         wall = time.perf_counter() - t_run
         if ok and series is not None and (not series.entries or series.entries[-1][0] < solver.time):

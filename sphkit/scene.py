@@ -387,7 +387,9 @@ class Scene(_Model):
         from .plugins import get_registry
 
         ip = get_registry().create("initial_pressure", dict(self.initial_pressure))
-        pg = ip.pressure_np(fpos, fphase, rho0, self.gravity, {"top": d.max[1], "surface": surface})
+        front = [float(fpos[fphase == k, 0].max() + dx / 2) if np.any(fphase == k) else d.max[0]
+                 for k in range(len(eos))]
+        pg = ip.pressure_np(fpos, fphase, rho0, self.gravity, {"top": d.max[1], "surface": surface, "front": front})
         frho = np.empty(len(fpos))
         for k, e in enumerate(eos):
             m = fphase == k
