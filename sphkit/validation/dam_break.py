@@ -19,16 +19,17 @@ H_W = 0.6
 G = 9.81
 T_SCALE = math.sqrt(H_W / G)  # t* = t / T_SCALE
 P_SCALE = 1000.0 * G * H_W  # p* = p / (rho g h_w)
-#: published experimental figures at P1 (Buchner 2002 via ../shared/refdata SOURCE.md)
+#: published experimental figures at P1 (Buchner 2002, PhD thesis, TU Delft; docs/validation.md)
 EXP_ONSET, EXP_PEAK1, EXP_PEAK2 = 2.49, 0.69, 0.88
-#: P1's centre (NOTES.md: 0.267 h_w) and the sensor's size (90 mm)
+#: P1's centre (0.267 h_w, the reading of docs/methods.md) and the sensor's size (90 mm)
 P1_Z, SENSOR = 0.267 * H_W, 0.09
 #: the second placement, "P1t": the patch's top at 0.267 h_w (centre 0.115 m), as TrixiParticles places the sensor
-#: for the experimental curve in the reference data (SOURCE.md: "the top of the sensor is placed at the centre of
-#: the experimental sensor, following Greco/Adami"). Reported beside P1, never in its place.
+#: for the experimental curve in the reference data (TrixiParticles.jl, validation/dam_break_2d: "the top of the
+#: sensor is placed at the centre of the experimental sensor, following Greco/Adami"). Reported beside P1, never
+#: in its place.
 P1T_Z = P1_Z - SENSOR / 2
 #: De Courcy et al. (2024), incompressible delta-SPH, same tank, sensor P4 at 0.1642 m: a numerical reference at
-#: (nearly) P1's height (SOURCE.md)
+#: (nearly) P1's height (De Courcy et al. 2024, Comput. Methods Appl. Mech. Eng. 420, 116700)
 DECOURCY_P4_Z = 0.1642
 
 VARIANTS = {
@@ -405,5 +406,5 @@ def print_table(table):
             v = m.get(c, float("nan"))
             cells.append(f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{str(v):>12s}")
         print(" ".join(cells))
-    print(f"experiment: onset {EXP_ONSET}, first peak {EXP_PEAK1}, second peak {EXP_PEAK2} (SOURCE.md); "
+    print(f"experiment: onset {EXP_ONSET}, first peak {EXP_PEAK1}, second peak {EXP_PEAK2} (Buchner 2002); "
           f"rms_dc: P1 against De Courcy et al. 2024 at z = {DECOURCY_P4_Z} m; p1t_*: the patch centred {P1T_Z:.3f} m")

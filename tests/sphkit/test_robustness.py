@@ -142,3 +142,22 @@ def test_atomic_writes_have_plain_file_permissions(tmp_path):
     atomic_write_text(tmp_path / "a.csv", "x\n")
     (tmp_path / "b.csv").write_text("x\n")
     assert os.stat(tmp_path / "a.csv").st_mode == os.stat(tmp_path / "b.csv").st_mode
+
+
+def test_non_finite_pressure_alone_is_caught():
+    """Positions, velocities and densities finite, one pressure inf, the other checks off: still stopped."""
+    scene = Scene.model_validate({**TANK, "checks": {"outside": "off", "density": "off", "mach": "off",
+                                                     "courant": "off"}})
+    s = scene.build()
+    s.particles.p[3] = np.inf
+    with pytest.raises(SimulationError, match="nonfinite"):
+        s.check()
+
+
+def test_dam_break_initial_pressure_takes_the_column_from_the_scene():
+    explicit = load_scene("dam-break-single", {"dx": 0.03})
+    implicit = load_scene("dam-break-single", {"dx": 0.03, "initial_pressure": {"name": "dam-break-greco"}})
+    a, _ = explicit.make_particles(3, explicit.make_eos())
+    b, _ = implicit.make_particles(3, implicit.make_eos())
+    assert explicit.initial_pressure["front"] == 1.2 and explicit.initial_pressure["height"] == 0.6
+    np.testing.assert_array_equal(a.rho, b.rho)
