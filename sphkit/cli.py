@@ -1,4 +1,4 @@
-"""Command line: ``sphkit run [SCENE]``, ``sphkit plugins``, ``sphkit scenes``."""
+"""Command line: ``sphkit run [SCENE]``, ``validate``, ``sweep``, ``study``, ``bench``, ``plugins``, ``scenes``."""
 
 from __future__ import annotations
 
@@ -266,6 +266,50 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import dry_run, load_matrix, run_sweep
+
+    try:
+        matrix = load_matrix(args.matrix)
+    except (FileNotFoundError, ValueError) as e:
+        raise UsageError(str(e)) from None
+    if args.dry_run:
+        total = 0
+        for cid, n, steps in dry_run(matrix, Path(args.out)):
+            print(f"case {cid}: {n} particles x {steps} steps = {n * steps:.3g} particle-steps")
+            total += n * steps
+        print(f"{matrix['name']}: {total:.3g} particle-steps in all")
+        return 0
+    _writable(Path(args.out))
+    rows = run_sweep(matrix, args.out, workers=args.workers, threads=args.threads, scheduler=args.scheduler)
+    bad = [r for r in rows if r.get("status") != "stable"]
+    print(f"{len(rows)} cases: {len(rows) - len(bad)} stable, {len(bad)} not; table in {args.out}/sweep.json, .csv")
+    return 0
+
+
+def cmd_study(args) -> int:
+    from . import study
+    from .sweep import read_table
+
+    try:
+        if args.kind == "stability":
+            rows = read_table(args.dirs[0])
+            if not args.x or not args.y:
+                raise UsageError("study stability needs --x KEY and --y KEY (two axes of the sweep)")
+            out = Path(args.out or Path(args.dirs[0]) / "stability_map.png")
+            study.stability_map(rows, args.x, args.y, out, facet=args.facet, title=args.title or "")
+        else:
+            rows = study.collect(args.dirs, args.metric)
+            out = Path(args.out or Path(args.dirs[0]) / "pareto.png")
+            data = study.pareto_chart(rows, args.metric, out, title=args.title or "")
+            for cost, ids in data["front"].items():
+                print(f"Pareto front ({args.metric} against {cost}): {', '.join(ids)}")
+    except (FileNotFoundError, ValueError) as e:
+        raise UsageError(str(e)) from None
+    print(f"wrote {out} and {out.with_suffix('.json')}")
+    return 0
+
+
 def main(argv=None) -> int:
     """The command line; bad input exits 2 with ``error: ...``, Ctrl-C 130, a closed pipe quietly."""
     try:
@@ -325,6 +369,26 @@ def _main(argv=None) -> int:
     b.add_argument("--only", help="run the cases whose label contains this")
     b.add_argument("--out", default="out/bench.json")
     b.set_defaults(fn=cmd_bench)
+    w = sub.add_parser("sweep", help="run a matrix of cases on Dask (resumable), one table of results")
+    w.add_argument("matrix", help="matrix file (.toml/.yaml): base scene or case, [set], [axes], [detectors]")
+    w.add_argument("--out", required=True, help="sweep directory (cases/<id>/, sweep.json, sweep.csv)")
+    w.add_argument("--workers", type=int, help="LocalCluster workers (default: fill the machine)")
+    w.add_argument("--threads", type=_threads, help="numba threads per worker (default: cores / workers)")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing dask scheduler (e.g. one started by "
+                                                          "dask-jobqueue on Slurm/PBS) instead of a LocalCluster")
+    w.add_argument("--dry-run", action="store_true", help="print each case's cost; run nothing")
+    w.set_defaults(fn=cmd_sweep)
+    st = sub.add_parser("study", help="charts from sweep tables: the stability map, the Pareto chart")
+    st.add_argument("kind", choices=["stability", "pareto"])
+    st.add_argument("dirs", nargs="+", help="sweep directories (stability: one; pareto: sweeps and validation "
+                                            "output folders with metrics.json)")
+    st.add_argument("--x", help="stability: the axis across (e.g. cfl)")
+    st.add_argument("--y", help="stability: the axis down (e.g. scheme.filter)")
+    st.add_argument("--facet", help="stability: one panel per value of this axis")
+    st.add_argument("--metric", default="p1t_rms_2_7", help="pareto: the error (default p1t_rms_2_7)")
+    st.add_argument("--title")
+    st.add_argument("--out", help="PNG path (a JSON of the same data is written beside it)")
+    st.set_defaults(fn=cmd_study)
     s = sub.add_parser("scenes", help="list built-in scenes")
     s.add_argument("--fields", action="store_true", help="print every scene field as a markdown table "
                                                         "(the reference in docs/scenes.md)")

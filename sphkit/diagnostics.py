@@ -105,15 +105,24 @@ class EnergyObserver(Observer):
             self.monitor.write_csv(run.out / "energy.csv")
 
 
+def wall_faces(domain, dx):
+    """The walls' inner faces as the particles have them: the domain's corner plus whole dx (a domain that is
+    not a whole number of dx long is filled to the nearest lattice line; sphkit.scene.Scene.notes says so)."""
+    lo = np.asarray(domain.min, float)
+    n = np.round((np.asarray(domain.max, float) - lo) / dx)
+    return lo, lo + n * dx
+
+
 def wall_penetration(particles, domain, sides, dx):
     """(count, deepest) of fluid particles beyond a wall face of the scene's domain: ``count`` those deeper than
     half a particle spacing, ``deepest`` the largest depth in units of dx (0 when none is beyond a face).
-    ``domain`` is the scene's Box (the walls' inner faces), ``sides`` the walled sides."""
+    ``domain`` is the scene's Box, its faces taken where the lattice puts them (:func:`wall_faces`); ``sides``
+    the walled sides."""
     p = particles
     fl = p.kind == FLUID
     x, z = p.pos[fl, 0], p.pos[fl, 1]
     depth = np.zeros(x.shape)
-    lo, hi = domain.min, domain.max
+    lo, hi = wall_faces(domain, dx)
     for side, d in (("left", lo[0] - x), ("right", x - hi[0]), ("bottom", lo[1] - z), ("top", z - hi[1])):
         if side in sides:
             depth = np.maximum(depth, d)

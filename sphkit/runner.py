@@ -314,7 +314,11 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         received.append(signum)
         solver.stop_requested = True
 
-    old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    import threading
+
+    # signals reach the main thread only (a run inside a dask worker's thread is stopped by its worker)
+    old = ({sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+           if threading.current_thread() is threading.main_thread() else {})
     ok, error = True, None
     steps0 = solver.step_count
     if not resume:

@@ -220,15 +220,20 @@ def metrics(t, p, exp=None, energy_eps=None):
     return m
 
 
-def load_run(out: Path):
-    """(t*, P1, t* of energy, eps, stats, P1t); P1t is NaN for runs written before it existed."""
+def load_series(out: Path):
+    """(t*, P1, t* of energy, eps, P1t) of a run's files; P1t is NaN for runs written before it existed."""
     d = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1, ndmin=2)
     with open(out / "energy.csv") as f:
         cols = f.readline().strip().split(",")
-    e = np.loadtxt(out / "energy.csv", delimiter=",", skiprows=1)
+    e = np.loadtxt(out / "energy.csv", delimiter=",", skiprows=1, ndmin=2)
     p1t = d[:, 2] if d.shape[1] > 2 else np.full(len(d), np.nan)
-    return d[:, 0], d[:, 1], e[:, 0] / T_SCALE, e[:, cols.index("eps")], \
-        json.loads((out / "stats.json").read_text()), p1t
+    return d[:, 0], d[:, 1], e[:, 0] / T_SCALE, e[:, cols.index("eps")], p1t
+
+
+def load_run(out: Path):
+    """(t*, P1, t* of energy, eps, stats, P1t) of a finished validation run."""
+    t, p, te, eps, p1t = load_series(out)
+    return t, p, te, eps, json.loads((out / "stats.json").read_text()), p1t
 
 
 # --------------------------------------------------------------------------- charts

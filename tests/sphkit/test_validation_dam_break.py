@@ -107,6 +107,11 @@ def test_wall_penetration_counts_particles_beyond_a_face():
     assert n == 2 and deepest == pytest.approx(2.0)  # 0.4 dx (left) is not counted, the wall particle never is
     n, deepest = wall_penetration(p, box, ["left"], 0.01)
     assert n == 0 and deepest == pytest.approx(0.4)
+    # a domain 100.6 dx long is filled to 101 dx: the right face is where the lattice ends, not at 1.006
+    long = Box(min=(0.0, 0.0), max=(1.006, 1.0))
+    q = Particles.from_blocks([dict(pos=np.array([[1.012, 0.5], [1.018, 0.5]]), kind=np.array([FLUID, FLUID]))])
+    n, deepest = wall_penetration(q, long, ["right"], 0.01)
+    assert n == 1 and deepest == pytest.approx(0.8)
 
 
 def test_ringing_needs_the_whole_window():

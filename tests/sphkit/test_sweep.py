@@ -1,0 +1,76 @@
+"""Sweeps on Dask: four tiny cases on a two-worker LocalCluster, one made to fail; a resumed sweep runs
+nothing new; the charts are drawn from the table alone."""
+
+import json
+
+import pytest
+import yaml
+
+from sphkit.cli import main
+from sphkit.sweep import expand, load_matrix, read_table, run_sweep
+
+TANK = dict(
+    name="tank", dx=0.04, end_time=0.012, domain={"min": [0, 0], "max": [0.4, 0.4]},
+    phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 14.0}}},
+    blocks=[{"phase": "water", "min": [0.0, 0.0], "max": [0.2, 0.2]}],
+)
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "tank.yaml").write_text(yaml.safe_dump(TANK))
+    (d / "matrix.toml").write_text(
+        'name = "tiny"\nbase = "tank.yaml"\n[axes]\ncfl = [0.1, 0.2]\n'
+        '"checks.density_bounds" = [[0.8, 1.25], [0.99999, 1.00001]]\n'  # the second: fails at the first check
+        '[detectors]\nclumping = {fraction = 0.2, every = 5}\n')
+    matrix = load_matrix(d / "matrix.toml")
+    messages = []
+    rows = run_sweep(matrix, d / "out", workers=2, threads=1, progress=messages.append)
+    return d, matrix, rows, messages
+
+
+def test_four_cases_on_two_workers_with_the_right_statuses(swept):
+    d, matrix, rows, messages = swept
+    assert len(rows) == 4 and len({r["id"] for r in rows}) == 4
+    assert any("LocalCluster: 2 worker(s)" in m for m in messages)
+    by = {(r["param:cfl"], r["param:checks.density_bounds"]): r for r in rows}
+    for cfl in ("0.1", "0.2"):
+        ok, bad = by[(cfl, "0.8-1.25")], by[(cfl, "0.99999-1.00001")]
+        assert ok["status"] == "stable" and ok["failure"] is None and ok["steps"] > 0
+        assert bad["status"] == "failed" and bad["failure"] == "density" and bad["failure_step"] == 10
+        assert ok["particle_steps"] == ok["particles"] * ok["steps"] and ok["wall_s"] > 0
+    assert read_table(d / "out") == sorted(rows, key=lambda r: r["id"])
+    assert (d / "out" / "sweep.csv").read_text().count("\n") == 5
+
+
+def test_a_resumed_sweep_runs_nothing_new(swept):
+    d, matrix, rows, _ = swept
+    stamps = {s["id"]: (d / "out" / "cases" / s["id"] / "result.json").stat().st_mtime_ns for s in expand(matrix)}
+    messages = []
+    again = run_sweep(matrix, d / "out", workers=2, threads=1, progress=messages.append)
+    assert messages[0].endswith("4 finished before, 0 to run")
+    assert {r["id"] for r in again} == {r["id"] for r in rows}
+    for cid, t in stamps.items():
+        assert (d / "out" / "cases" / cid / "result.json").stat().st_mtime_ns == t
+
+
+def test_stability_map_and_pareto_are_drawn_from_the_table(swept, capsys):
+    d, _, _, _ = swept
+    assert main(["study", "stability", str(d / "out"), "--x", "cfl", "--y", "checks.density_bounds"]) == 0
+    grid = json.loads((d / "out" / "stability_map.json").read_text())
+    assert sorted(g["class"] for g in grid) == ["density", "density", "stable", "stable"]
+    assert main(["study", "pareto", str(d / "out"), "--metric", "steps"]) == 0
+    assert (d / "out" / "pareto.png").exists()
+    assert main(["study", "stability", str(d / "out"), "--x", "dx", "--y", "cfl"]) == 2
+    assert "no sweep axis 'dx'" in capsys.readouterr().err
+
+
+def test_a_bad_matrix_is_refused_with_its_field(tmp_path, capsys):
+    f = tmp_path / "m.toml"
+    f.write_text('base = "quickstart"\n[axes]\ncfl = 0.1\n')
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "[axes] maps each key to a non-empty list" in capsys.readouterr().err
+    f.write_text('base = "quickstart"\nworkers = 3\n')
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown field(s) ['workers']" in capsys.readouterr().err
