@@ -7,8 +7,11 @@ Antuono, Colagrossi, Marrone & Molteni 2010, Comput. Phys. Commun. 181, 532; the
     <grad rho>^L_i = sum_j (rho_j - rho_i) L_i grad_i W_ij V_j,   L_i = [sum_j (x_j - x_i) (x) grad_i W_ij V_j]^-1
 The renormalised gradient is exact for a linear density field on any stencil, so a hydrostatic density field
 gives psi_ij . grad_i W_ij = 0 pair by pair (also at the free surface and next to walls): only the noise is
-diffused. Three passes: ``delta-renormalisation`` (L_i, kept as L_i^-1 in three extra fields),
-``delta-gradient`` (<grad rho>^L_i, two extra fields), then the term in the rates pass.
+diffused. One pre-pass, ``delta-renormalisation``: its three sums are L_i, and its pair term also adds the
+raw gradient sum_j (rho_j - rho_i) grad_i W_ij V_j into i's own two extra fields (zeroed by the particle pass
+``delta-clear`` before it); its writer inverts L_i (kept as L_i^-1 in three extra fields) and renormalises the
+gradient in place. Then the term in the rates pass reads both particles' gradients. (One pair pass for both
+sums: a pair pass costs mostly its neighbour scan.)
 Multi-phase: every sum runs within one phase (Hammani et al. 2020, Comput. Methods Appl. Mech. Eng. 368), and
 over fluid particles only unless ``walls`` is set: then wall and body particles of the wall phase count as
 neighbours with the density the boundary model gives them (Adami's extrapolated state stands in for the ghost
@@ -28,9 +31,11 @@ from .density_diffusion_molteni2009 import DensityDiffusion
 FIELDS = ("delta_Linv_xx", "delta_Linv_xz", "delta_Linv_zz", "delta_grad_x", "delta_grad_z")
 
 
-def _pre_pass(name, order, walls):
-    return PassSpec(name, "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY) if walls else (FLUID,), order=order,
-                    timer="diffusion")
+def _pre_passes(walls):
+    clear = PassSpec("delta-clear", "particle", targets=(FLUID,), order=24.0, timer="diffusion")
+    sums = PassSpec("delta-renormalisation", "pair", targets=(FLUID,),
+                    sources=(FLUID, WALL, BODY) if walls else (FLUID,), order=25.0, timer="diffusion")
+    return clear, sums
 
 
 class DensityDiffusionAntuono2010(DensityDiffusion):
@@ -60,38 +65,40 @@ class DensityDiffusionAntuono2010(DensityDiffusion):
     def make(self, ctx):
         kxx, kxz, kzz, kgx, kgz = (ctx.field_index(n) for n in FIELDS)
         walls = bool(self.walls)
-        renorm, grad = _pre_pass("delta-renormalisation", 25.0, walls), _pre_pass("delta-gradient", 26.0, walls)
+        clear, sums = _pre_passes(walls)
         min_det = float(self.min_det)
         diffusion = self.make_pair(ctx.h)
 
         @jit
+        def zero(i, d):
+            d.extra[i, kgx] = 0.0
+            d.extra[i, kgz] = 0.0
+
+        @jit
         def moments(i, j, rx, rz, r, r2, gwx, gwz, d):
-            v = d.mass[j] / d.rho[j]  # (x_j - x_i) (x) grad_i W_ij V_j, symmetric for a radial kernel
+            v = d.mass[j] / d.rho[j]
+            s = (d.rho[j] - d.rho[i]) * v  # the raw gradient, into i's own fields (race-free in either loop)
+            e = d.extra
+            e[i, kgx] += s * gwx
+            e[i, kgz] += s * gwz
+            # (x_j - x_i) (x) grad_i W_ij V_j, symmetric for a radial kernel
             return -rx * gwx * v, -0.5 * (rx * gwz + rz * gwx) * v, -rz * gwz * v
 
         @jit
-        def invert(i, a, b, c, d):
+        def renormalise(i, a, b, c, d):
             det = a * c - b * b
             e = d.extra
             if det > min_det:
-                e[i, kxx] = c / det
-                e[i, kxz] = -b / det
-                e[i, kzz] = a / det
+                lxx, lxz, lzz = c / det, -b / det, a / det
             else:
-                e[i, kxx] = 1.0
-                e[i, kxz] = 0.0
-                e[i, kzz] = 1.0
-
-        @jit
-        def gradient(i, j, rx, rz, r, r2, gwx, gwz, d):
-            s = (d.rho[j] - d.rho[i]) * d.mass[j] / d.rho[j]
-            return s * gwx, s * gwz, 0.0
-
-        @jit
-        def renormalise(i, gx, gz, s2, d):
-            e = d.extra
-            e[i, kgx] = e[i, kxx] * gx + e[i, kxz] * gz
-            e[i, kgz] = e[i, kxz] * gx + e[i, kzz] * gz
+                lxx, lxz, lzz = 1.0, 0.0, 1.0
+            e[i, kxx] = lxx
+            e[i, kxz] = lxz
+            e[i, kzz] = lzz
+            gx = e[i, kgx]
+            gz = e[i, kgz]
+            e[i, kgx] = lxx * gx + lxz * gz
+            e[i, kgz] = lxz * gx + lzz * gz
 
         @jit
         def term(i, j, rx, rz, r, r2, gwx, gwz, d):
@@ -104,10 +111,9 @@ class DensityDiffusionAntuono2010(DensityDiffusion):
 
         n = self.name
         src = None if walls else (FLUID,)
-        return [Contribution(renorm, pair=moments, finalize=invert, pairs="same-phase", label=n, reads=("mass", "rho"),
-                             writes=FIELDS[:3]),
-                Contribution(grad, pair=gradient, finalize=renormalise, pairs="same-phase", label=n,
-                             reads=("mass", "rho") + FIELDS[:3], writes=FIELDS[3:]),
+        return [Contribution(clear, particle=zero, label=n, writes=FIELDS[3:]),
+                Contribution(sums, pair=moments, finalize=renormalise, pairs="same-phase", label=n,
+                             reads=("mass", "rho"), writes=FIELDS),
                 Contribution(RATES, pair=term, sources=src, pairs="same-phase", label=n,
                              reads=("rho", "mass", "c") + FIELDS[3:], writes=("drho",))]
 

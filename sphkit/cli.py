@@ -235,7 +235,8 @@ def cmd_validate(args) -> int:
             return 2
         sinking_box.validate(args.resolution or [25], variants, tstar_end=args.tstar or 2.5,
                              out=args.out or "out/validate-sinking-box", progress=not args.quiet,
-                             dry_run=args.dry_run, max_cost=args.max_cost, overrides=_parse_set(args.set))
+                             dry_run=args.dry_run, max_cost=args.max_cost, overrides=_parse_set(args.set),
+                             workers=args.workers, scheduler=args.scheduler)
         return 0
     from .validation import dam_break
 
@@ -251,7 +252,7 @@ def cmd_validate(args) -> int:
         args.resolution = [40]
     dam_break.validate(args.resolution, variants, tstar_end=args.tstar, out=args.out, refdata=args.refdata,
                        progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost,
-                       overrides=_parse_set(args.set))
+                       overrides=_parse_set(args.set), workers=args.workers, scheduler=args.scheduler)
     return 0
 
 
@@ -360,6 +361,9 @@ def _main(argv=None) -> int:
                    help="do not start (or continue) a run costing more than this; chart and list the rest")
     v.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene field in every run (e.g. cfl=0.2); use its own --out")
+    v.add_argument("--workers", type=int, help="run the missing runs side by side as a sweep on a Dask LocalCluster "
+                                               "of this many workers (docs/sweeps.md)")
+    v.add_argument("--scheduler", metavar="ADDRESS", help="run the missing runs on an existing Dask scheduler")
     v.add_argument("-q", "--quiet", action="store_true")
     v.set_defaults(fn=cmd_validate)
     b = sub.add_parser("bench", help="throughput of the standard scenes (measures, never asserts)")

@@ -38,9 +38,14 @@ def _fail(run, name, msg):
 
 
 class Detector(Observer):
-    """Checks ``detect(run) -> message or None`` every ``every`` steps and stops the run at the first hit."""
+    """Checks ``detect(run) -> message or None`` every ``every`` steps and stops the run at the first hit;
+    ``check`` is the failure class it reports (the observer's ``name`` is ``detect-<check>``)."""
 
-    name = "detector"
+    check = "detector"
+
+    @property
+    def name(self):
+        return f"detect-{self.check}"
 
     def __init__(self, every: int = 50):
         if int(every) < 1:
@@ -51,7 +56,7 @@ class Detector(Observer):
         if run.solver.step_count % self.every == 0:
             msg = self.detect(run)
             if msg:
-                _fail(run, self.name, msg)
+                _fail(run, self.check, msg)
 
     def detect(self, run) -> str | None:  # pragma: no cover - the interface
         raise NotImplementedError
@@ -60,7 +65,7 @@ class Detector(Observer):
 class PenetrationDetector(Detector):
     """More than ``count`` fluid particles deeper than ``depth`` dx beyond a wall face."""
 
-    name = "penetration"
+    check = "penetration"
 
     def __init__(self, depth: float = 1.0, count: int = 0, every: int = 50):
         super().__init__(every)
@@ -90,7 +95,7 @@ class FragmentationDetector(Detector):
     ``enclosed`` of a particle's fluid neighbours (and at least ``min_neighbours`` of them) belong to other
     phases. A bubble of a few particles counts; a phase interface (about half the neighbours) does not."""
 
-    name = "fragmentation"
+    check = "fragmentation"
 
     def __init__(self, fraction: float = 0.02, enclosed: float = 0.9, min_neighbours: int = 6, every: int = 200):
         super().__init__(every)
@@ -131,7 +136,7 @@ class ClumpingDetector(Detector):
     """More than ``count`` pairs of fluid particles closer than ``fraction`` dx (particles clumping in
     pairs under tension: the tensile instability)."""
 
-    name = "clumping"
+    check = "clumping"
 
     def __init__(self, fraction: float = 0.2, count: int = 0, every: int = 200):
         super().__init__(every)
@@ -153,7 +158,7 @@ class ClumpingDetector(Detector):
 class EnergyDetector(Detector):
     """|eps| (the energy budget of Eq. 20 against the initial potential energy) above ``bound``."""
 
-    name = "energy"
+    check = "energy"
 
     def __init__(self, bound: float = 1.0, every: int = 200):
         super().__init__(every)
@@ -177,7 +182,7 @@ class EnergyDetector(Detector):
 
 
 #: the detectors by name, as a sweep matrix or a study names them (``detectors = {penetration = {depth = 1}}``)
-DETECTORS = {c.name: c for c in (PenetrationDetector, FragmentationDetector, ClumpingDetector, EnergyDetector)}
+DETECTORS = {c.check: c for c in (PenetrationDetector, FragmentationDetector, ClumpingDetector, EnergyDetector)}
 
 
 def make_detectors(spec: dict | None) -> list[Detector]:

@@ -73,8 +73,10 @@ class Contribution:
     phase (``"same-phase"``) or of two (``"cross-phase"``). ``needs`` names an earlier pair pass: ``pair``
     is then a factory ``pair(fused)`` given that pass's fused function ``fused(i, j, rx, rz, r, d)`` (the
     body reaction reverses the rates pass's pair term with it). ``reads`` and ``writes`` name the particle
-    arrays (or extra fields) the functions read and write, shown by ``describe()``; pair functions that
-    write belong in a pass whose spec has ``symmetric = False``."""
+    arrays (or extra fields) the functions read and write, shown by ``describe()``. A pair function may add
+    into its own target i's extra fields (``d.extra[i, k] += ...``: more sums than the three, race-free in
+    both loops, since a loop writes a particle's sums from one thread only); any other write belongs in a pass
+    whose spec has ``symmetric = False``."""
 
     pass_: PassSpec
     pair: Callable | None = None

@@ -288,11 +288,12 @@ class Scene(_Model):
         for k, p in enumerate(self.probes):
             if p.phase is not None and p.phase not in self.phases:
                 raise ValueError(f"probes[{k}].phase: {p.phase!r} is not defined in phases")
-            tol = 1e-9 * max(abs(v) for v in (*d.min, *d.max, 1.0))
+            # the lattice fills to whole dx, so a wall face may lie up to dx/2 beyond the domain's edge
+            tol = 0.5 * self.dx + 1e-9 * max(abs(v) for v in (*d.min, *d.max, 1.0))
             x, z = p.position
             if not (d.min[0] - tol <= x <= d.max[0] + tol and d.min[1] - tol <= z <= d.max[1] + tol):
                 raise ValueError(f"probes[{k}].position: {p.position} lies outside the domain {d.min}-{d.max} "
-                                 f"(a probe on a wall face sits on the domain's edge)")
+                                 f"by more than dx/2 (a probe on a wall face sits on the domain's edge)")
         ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
         if self.dx > ext / 4:
             raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")

@@ -175,12 +175,53 @@ class DamBreakCase:
         res["penetration_max_count"], res["penetration_max_dx"] = dam_break.penetration(out)
         return res
 
+    @classmethod
+    def finish(cls, spec, out: Path, summary: dict):
+        """What ``sphkit validate dam-break`` reads of a run: its ``stats.json`` (the checkpoint goes)."""
+        variant, resolution, _, _ = cls._split(spec)
+        stats = {**summary, "wall_s": summary["wall_s_total"],
+                 "particle_steps_per_s": summary["particle_steps_per_s_total"], "variant": variant,
+                 "resolution": resolution}
+        (out / "stats.json").write_text(json.dumps(stats, indent=1, default=float))
+        (out / "checkpoint.npz").unlink(missing_ok=True)
+
+
+class SinkingBoxCase:
+    """``sphkit.validation.sinking_box``'s scene of ``variant`` (``single``/``multi``) at l/dx =
+    ``resolution``, to ``tstar``."""
+
+    @staticmethod
+    def scene(spec, out: Path):
+        from .validation import sinking_box
+
+        m = spec["matrix"]
+        over = {**(m.get("set") or {}), **spec["params"]}
+        variant = over.pop("variant", "multi")
+        resolution = int(over.pop("resolution", m.get("resolution", 25)))
+        if variant not in sinking_box.VARIANTS:
+            raise ValueError(f"variant {variant!r}: allowed {', '.join(sinking_box.VARIANTS)}")
+        return sinking_box.scene_for(variant, resolution, float(m.get("tstar", 2.5)), out, over)
+
+    @staticmethod
+    def observers(spec):
+        return []
+
+    @staticmethod
+    def metrics(spec, out: Path, summary: dict) -> dict:
+        return {}
+
 
 #: the kinds of case a matrix names (``case = ...``)
-CASES = {"scene": SceneCase, "dam-break": DamBreakCase}
+CASES = {"scene": SceneCase, "dam-break": DamBreakCase, "sinking-box": SinkingBoxCase}
 
 
 # --------------------------------------------------------------------------- one case (runs in a worker)
+def case_dir(root, spec) -> Path:
+    """Where a case runs: ``root/cases/<id>``, or ``root/<dir>`` when the spec names one (a validation's
+    layout, e.g. ``res20/multi``)."""
+    return Path(root) / spec.get("dir", f"cases/{spec['id']}")
+
+
 def run_case(spec: dict, root: str, threads: int = 1) -> dict:
     """Run (or continue) one case into ``root/cases/<id>``; returns its table row. Runs in a dask worker."""
     import numba
@@ -190,7 +231,7 @@ def run_case(spec: dict, root: str, threads: int = 1) -> dict:
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     kind = CASES[spec["matrix"].get("case", "scene")]
-    out = Path(root) / "cases" / spec["id"]
+    out = case_dir(root, spec)
     out.mkdir(parents=True, exist_ok=True)
     row = {"id": spec["id"], **{f"param:{k}": _label(v) for k, v in spec["params"].items()}}
     t0 = time.perf_counter()
@@ -206,6 +247,8 @@ def run_case(spec: dict, root: str, threads: int = 1) -> dict:
     else:
         row.update(classify(summary))
         row.update(kind.metrics(spec, out, summary))
+        if hasattr(kind, "finish") and row["status"] != "stopped":
+            kind.finish(spec, out, summary)
         scale = getattr(kind, "time_scale", None)
         if scale and row.get("failure_t") is not None:
             row["failure_tstar"] = row["failure_t"] / scale()
@@ -252,12 +295,15 @@ def _csv(v) -> str:
 
 
 def finished(root: Path, specs) -> dict:
-    """{id: row} of the cases already finished in ``root``."""
+    """{id: row} of the cases already finished in ``root`` (a case that could not be built or run, status
+    ``error``, is tried again)."""
     out = {}
     for s in specs:
-        f = Path(root) / "cases" / s["id"] / RESULT
+        f = case_dir(root, s) / RESULT
         if f.exists():
-            out[s["id"]] = json.loads(f.read_text())
+            row = json.loads(f.read_text())
+            if row.get("status") != "error":
+                out[s["id"]] = row
     return out
 
 
@@ -277,15 +323,20 @@ def dry_run(matrix: dict, root: Path) -> list[tuple]:
 def run_sweep(matrix: dict, root, workers: int | None = None, threads: int | None = None,
               scheduler: str | None = None, progress=print) -> list[dict]:
     """Run every unfinished case of ``matrix`` on Dask and return the whole table (also in ``root``)."""
+    return run_specs(matrix["name"], expand(matrix), root, workers, threads, scheduler, progress)
+
+
+def run_specs(name: str, specs: list[dict], root, workers: int | None = None, threads: int | None = None,
+              scheduler: str | None = None, progress=print) -> list[dict]:
+    """Run every unfinished case of ``specs`` (from :func:`expand`, or built by a validation) on Dask."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    specs = expand(matrix)
     done = finished(root, specs)
     todo = [s for s in specs if s["id"] not in done]
     rows = dict(done)
-    progress(f"sweep {matrix['name']}: {len(specs)} cases, {len(done)} finished before, {len(todo)} to run")
+    progress(f"sweep {name}: {len(specs)} cases, {len(done)} finished before, {len(todo)} to run")
     if not todo:
         write_table(root, list(rows.values()))
         return list(rows.values())
@@ -294,7 +345,7 @@ def run_sweep(matrix: dict, root, workers: int | None = None, threads: int | Non
         threads = threads or 1
     else:
         workers, threads = _fill_machine(len(todo), workers, threads)
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         progress(f"LocalCluster: {workers} worker(s) x {threads} numba thread(s)")
     t0 = time.perf_counter()

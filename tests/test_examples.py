@@ -88,3 +88,13 @@ def test_scene_file_example_then_pyvista_postprocessing(tmp_path):
     rows = np.loadtxt(tmp_path / "run" / "postprocess.csv", delimiter=",", skiprows=1)
     assert rows.shape[1] == 4 and rows[-1, 1] > rows[0, 1]  # the front moved downstream
     assert (tmp_path / "run" / "postprocess.png").exists()
+
+
+@pytest.mark.parametrize("name", ["sweep_filters_matrix.toml", "stability_dam_break_matrix.toml"])
+def test_example_matrices_expand_and_cost(name):
+    from sphkit.sweep import dry_run, expand, load_matrix
+
+    m = load_matrix(EXAMPLES / name)
+    cases = expand(m)
+    costs = dry_run(m, None)
+    assert len(costs) == len(cases) >= 8 and all(n > 0 and steps > 0 for _, n, steps in costs)

@@ -55,8 +55,10 @@ def scene_for(variant, resolution, tstar_end, out, overrides=None):
     dx = H_W / resolution
     over = {"dx": dx, "end_time": tstar_end * T_SCALE, "output.dir": str(out), "output.every": 0.25 * T_SCALE,
             "output.probe_every": 0.01 * T_SCALE, **extra, **(overrides or {})}
+    from ..diagnostics import wall_faces
+
     scene = load_scene(name, over)
-    x_wall = scene.domain.max[0]
+    x_wall = float(wall_faces(scene.domain, scene.dx)[1][0])  # the downstream wall's face, where the lattice ends
     # the sensor: 90 mm across, centred 0.267 h_w above the floor on the downstream wall (and P1t, see above)
     probe = type(scene.probes[0])
     scene.probes = [probe(name="P1", position=(x_wall, P1_Z), size=SENSOR, phase="water"),
@@ -305,12 +307,20 @@ def skip_note(cost, max_cost):
             f"at {REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
 
 
+def sweep_specs(todo, tstar_end, overrides=None):
+    """The runs ``[(resolution, variant), ...]`` as sweep cases (sphkit.sweep), each in ``res<r>/<variant>``."""
+    matrix = {"name": "dam-break", "case": "dam-break", "tstar": tstar_end, "set": dict(overrides or {}), "_dir": "."}
+    return [{"id": f"{v}-res{r}", "params": {"variant": v, "resolution": r}, "matrix": matrix, "dir": f"res{r}/{v}"}
+            for r, v in todo]
+
+
 def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break", refdata=None, progress=True,
-             dry_run=False, max_cost=None, overrides=None):
+             dry_run=False, max_cost=None, overrides=None, workers=None, scheduler=None):
     """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is.
     A run costing more than ``max_cost`` particle-steps that has not finished is skipped and listed with
     its estimated time. ``overrides`` (scene fields, e.g. ``{"cfl": 0.2}``) apply to every run: give such a
-    study its own ``out``."""
+    study its own ``out``. With ``workers`` (or a dask ``scheduler`` address) the missing runs go to a Dask
+    cluster as one sweep (:mod:`sphkit.sweep`), side by side, instead of one after another here."""
     from .. import refdata as rd
 
     out = Path(out)
@@ -334,6 +344,14 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
         return plan
     table, skipped = [], []
     cost = {(r, v): n * steps for r, v, n, steps in plan}
+    if workers or scheduler:
+        from ..sweep import run_specs
+
+        todo = [(r, v) for r in resolutions for v in variants if not (out / f"res{r}" / v / "stats.json").exists()
+                and not (max_cost and cost[(r, v)] > max_cost)]
+        if todo:
+            run_specs("dam-break", sweep_specs(todo, tstar_end, overrides), out, workers=workers,
+                      scheduler=scheduler)
     for r in resolutions:
         res_dir = out / f"res{r}"
         runs = {}

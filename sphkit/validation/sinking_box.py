@@ -46,7 +46,7 @@ def at(series, tstar):
 
 
 def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box", progress=True, dry_run=False,
-             max_cost=None, overrides=None):
+             max_cost=None, overrides=None, workers=None, scheduler=None):
     """Run what is missing (continuing from checkpoints), then chart and tabulate every run there is. A run
     costing more than ``max_cost`` particle-steps is not started (or continued); if an earlier session left
     part of it, that part is charted and tabulated (``stopped_by`` says so). ``overrides`` (scene fields, e.g.
@@ -64,6 +64,16 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
     if dry_run:
         return None
     runs, table, skipped = {}, [], []
+    if workers or scheduler:  # the missing runs side by side, as one sweep on Dask (sphkit.sweep)
+        from ..sweep import run_specs
+
+        matrix = {"name": "sinking-box", "case": "sinking-box", "tstar": tstar_end, "set": dict(overrides or {}),
+                  "_dir": "."}
+        todo = [{"id": f"{v}-res{r}", "params": {"variant": v, "resolution": r}, "matrix": matrix,
+                 "dir": f"{v}-res{r}"} for r in resolutions for v in variants
+                if _needs_run(out / f"{v}-res{r}") and not (max_cost and cost[(v, r)] > max_cost)]
+        if todo:
+            run_specs("sinking-box", todo, out, workers=workers, scheduler=scheduler)
     for r in resolutions:
         for v in variants:
             d = out / f"{v}-res{r}"

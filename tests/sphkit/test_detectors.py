@@ -74,9 +74,9 @@ def test_each_detector_sees_its_failure_and_nothing_in_a_healthy_state(make, sce
     assert det.detect(run) is None  # the state at rest passes
     spoil(run)
     msg = det.detect(run)
-    assert msg, det.name
+    assert msg, det.check
     run.solver.step_count = det.every  # due now
-    with pytest.raises(SimulationError, match=f"health check '{det.name}' failed at step"):
+    with pytest.raises(SimulationError, match=f"health check '{det.check}' failed at step"):
         det.after_step(run)
 
 

@@ -74,3 +74,17 @@ def test_a_bad_matrix_is_refused_with_its_field(tmp_path, capsys):
     f.write_text('base = "quickstart"\nworkers = 3\n')
     assert main(["sweep", str(f), "--out", str(tmp_path / "o")]) == 2
     assert "unknown field(s) ['workers']" in capsys.readouterr().err
+
+
+def test_validate_runs_its_missing_runs_as_a_sweep(tmp_path):
+    """`sphkit validate dam-break --workers 2`: the runs go to Dask side by side, in the validation's layout."""
+    from sphkit.validation import dam_break
+
+    out = tmp_path / "db"
+    table = dam_break.validate([5], ["single", "multi-noshepard"], tstar_end=0.05, out=out, progress=False,
+                               overrides={"cfl": 0.4}, workers=2)
+    assert sorted(m["variant"] for m in table if "variant" in m) == ["multi-noshepard", "single"]
+    for v in ("single", "multi-noshepard"):
+        st = json.loads((out / "res5" / v / "stats.json").read_text())
+        assert st["variant"] == v and st["steps"] > 0 and not (out / "res5" / v / "checkpoint.npz").exists()
+    assert (out / "metrics.json").exists()
