@@ -3,12 +3,15 @@
 rho_i = sum_j m_j W_ij / sum_j V_j W_ij, j of the same phase as i, self included; every n steps.
 
 Walls: the sums run over fluid particles of the phase only (``include_walls = false``, the
-paper's reading, the default). Near a wall the sum then sees only the fluid on one side: in a
-tank at rest (H/dx = 20) the floor pressure settles 4% low (0.960). ``include_walls = true`` counts the
-dummy wall particles (which carry the water EOS density of Eq. 17) as water: the tank's floor
-pressure is then exact (0.999), but in dynamic flows it lets fluid through the walls (the dam
-break at h_w/dx = 20 leaked a bottom-row particle through the floor at t* = 4.5 single-phase and
-t* ~ 2 multi-phase; without it, or without the filter, neither leaked). Measured, not tuned.
+paper's reading, the default). Near a wall the sum then sees only the fluid on one side: one application
+takes 0.45 of a row's hydrostatic density step off the row next to the wall, and the continuity equation
+gives it back by moving that row toward the wall (docs/validation.md, "The paper's multi-phase variant and
+the walls"); in a tank at rest (H/dx = 20) the floor pressure settles 4% low (0.960), and in two-phase runs,
+where "every 20 steps" is 12.5 times as often per second, the water goes through the walls.
+``include_walls = true`` counts the dummy wall particles of the wall phase (their extrapolated Adami state,
+Eq. 17 density) in the sums of that phase, which removes the one-sided bias; the solver first brings the wall
+states to the current positions (the pass is ``fresh``: with the last evaluation's wall state the bottom row
+of a two-phase tank still sank 0.067 dx in 0.3 s, with the current one 0.020 dx; fluid only: 0.166 dx).
 """
 
 from pydantic import Field
@@ -24,7 +27,7 @@ def filter_pass(name, order, every, walls=False):
     and fluid (with ``walls``, also wall and body) neighbours j."""
     return PassSpec(name, "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY) if walls else (FLUID,),
                     order=order, include_self=True, symmetric=False, gradient=False, when="step", every=every,
-                    timer="filter")
+                    timer="filter", fresh=walls)
 
 
 @jit
@@ -45,8 +48,8 @@ class Shepard(DensityFilter):
 
     name = "shepard"
     reference = "Cao et al. Eqs 12-13; Colagrossi & Landrini 2003"
-    include_walls: bool = Field(False, description="count wall/body particles as particles of the wall phase "
-                                                   "(exact hydrostatics near walls, but leaks in dynamic flows)")
+    include_walls: bool = Field(False, description="count wall/body particles (their current extrapolated state) "
+                                                   "as particles of the wall phase: no one-sided bias at walls")
 
     @property
     def includes_walls(self):

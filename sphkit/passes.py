@@ -54,6 +54,8 @@ class PassSpec:
     when: str = "evaluation"           #: "evaluation" (every rate evaluation) or "step" (after a step)
     every: int = 1                     #: with when = "step": after every this many steps (0: never)
     timer: str = "rates"               #: the timer the pass's wall time is charged to
+    fresh: bool = False                #: a step pass that reads the evaluation state (pressures, wall states):
+    #: the solver first brings it to the current positions (runs the evaluation passes before the rates)
     finalize: Callable | None = field(default=None, compare=False)  #: the writer, when the spec owns it
 
     def __post_init__(self):

@@ -186,11 +186,14 @@ class Solver:
         passes = self.pipeline.step_passes(self.step_count) if passes is None else passes
         if not passes:
             return
-        t0 = time.perf_counter()
-        d = self.particles.data()
-        self.grid.bin(self.particles.pos)
-        g = self.grid.data()
-        self.timers["neighbours"] += time.perf_counter() - t0
+        if any(q.spec.fresh for q in passes):  # e.g. a filter that counts the walls: their state of now
+            d, g = self.prepare()
+        else:
+            t0 = time.perf_counter()
+            d = self.particles.data()
+            self.grid.bin(self.particles.pos)
+            g = self.grid.data()
+            self.timers["neighbours"] += time.perf_counter() - t0
         self.pipeline.run(passes, d, g, self.timers)
 
     def apply_filter(self):

@@ -71,3 +71,26 @@ def test_two_phase_tank_bottom_row_with_mls_and_shepard():
     print(f"bottom-row drift after 0.05 s (dx): MLS {mls:+.4f}, Shepard {shepard:+.4f}")
     assert abs(mls) < 0.03
     assert shepard < -0.05  # the known failure, kept visible: a test fails if it quietly changes
+
+
+def test_shepard_counting_walls_reads_the_current_wall_state():
+    """Two-phase tank at rest (H/dx = 10, 0.15 s, cfl 0.2): the fluid-only Shepard filter every 20 steps walks
+    the bottom water row into the floor (the one-sided sum at the wall); counting the walls removes the bias
+    only with the wall state of the current positions (the filter pass is `fresh`): with the last
+    evaluation's state the row sank 0.069 dx, with the current one 0.021 dx (no filter: 0.002)."""
+    from benchmarks.wall_leak_tank import tank
+
+    def sink(filt):
+        s = tank(0.02, filt, 0.2)
+        p = s.particles
+        water = (p.kind == FLUID) & (p.phase == 0)
+        ids = np.sort(p.ids[water & (p.pos[:, 1] < 0.02)])
+        for _ in range(s.n_steps(0.15)):
+            s.step()
+        return -((p.pos[np.argsort(p.ids)[ids], 1].mean() - 0.01) / 0.02)
+
+    walls = sink({"name": "shepard", "every": 20, "include_walls": True})
+    fluid = sink({"name": "shepard", "every": 20})
+    print(f"bottom row sank: walls counted {walls:.4f} dx, fluid only {fluid:.4f} dx")
+    assert walls < 0.04
+    assert fluid > 0.1
