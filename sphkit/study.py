@@ -105,12 +105,45 @@ def pareto_front(points):
     return keep
 
 
+def _dam_break_runs(folder: Path, refdata=None) -> list[dict]:
+    """Rows of the finished dam-break validation runs under ``folder`` (``res<R>/<variant>/stats.json``), their
+    metrics computed from the runs' files (for folders whose ``metrics.json`` was never written)."""
+    from . import refdata as rd
+    from .validation import dam_break
+
+    try:
+        exp = dam_break.experiment(refdata)
+    except rd.RefDataMissing:
+        exp = None
+    rows = []
+    for st_file in sorted(folder.glob("res*/*/stats.json")):
+        d = st_file.parent
+        try:
+            t, p, te, eps, st, p1t = dam_break.load_run(d)
+        except (OSError, ValueError, KeyError):
+            continue
+        row = {"id": f"{st.get('variant', d.name)} {st.get('resolution', d.parent.name[3:])} [{folder.name}]",
+               "status": "stable"
+               if st.get("ok", True) else "failed", "wall_s": st.get("wall_s"), "particle_steps":
+               st["particles"] * st["steps"], "eps_end": float(eps[-1]) if len(eps) else None}
+        for name, series in (("p1", p), ("p1t", p1t)):
+            for k, v in dam_break.metrics(t, series, exp).items():
+                if isinstance(v, float):
+                    row[f"{name}_{k}"] = v
+        rows.append(row)
+    return rows
+
+
 def collect(paths, metric: str) -> list[dict]:
-    """Rows with ``metric``, ``wall_s`` and ``particle_steps`` from sweep folders (sweep.json) and validation
-    folders (metrics.json of ``sphkit validate dam-break``)."""
+    """Rows with ``metric``, ``wall_s`` and ``particle_steps`` from sweep folders (sweep.json), validation
+    folders (metrics.json of ``sphkit validate dam-break``, or its finished runs ``res<R>/<variant>``)."""
     out = []
     for path in paths:
         p = Path(path)
+        if p.is_dir() and not (p / "sweep.json").exists() and not (p / "metrics.json").exists():
+            out.extend({**r, "source": str(p)} for r in _dam_break_runs(p)
+                       if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]))
+            continue
         for name in ("sweep.json", "metrics.json"):
             f = p / name if p.is_dir() else (p if p.name == name else None)
             if f is None or not f.exists():
@@ -121,7 +154,8 @@ def collect(paths, metric: str) -> list[dict]:
                         continue  # a run listed as not run
                     r = {**r, "id": f"{r['variant']} {r['resolution']}", "status": "stable" if not r.get("error")
                          else "failed", "particle_steps": r["particles"] * r["steps"],
-                         "p1t_rms_2_7": r.get("p1t_rms_2_7"), "p1_rms_2_7": r.get("rms_2_7")}
+                         "p1t_rms_2_7": r.get("p1t_rms_2_7"), "p1_rms_2_7": r.get("rms_2_7"),
+                         "p1_std_35_55": r.get("std_35_55")}
                 if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]):
                     out.append({**r, "source": str(p)})
     if not out:

@@ -88,3 +88,10 @@ def test_validate_runs_its_missing_runs_as_a_sweep(tmp_path):
         st = json.loads((out / "res5" / v / "stats.json").read_text())
         assert st["variant"] == v and st["steps"] > 0 and not (out / "res5" / v / "checkpoint.npz").exists()
     assert (out / "metrics.json").exists()
+
+
+def test_pareto_front_is_the_undominated_points():
+    from sphkit.study import pareto_front
+
+    pts = [(1.0, 0.5), (2.0, 0.3), (3.0, 0.4), (4.0, 0.1), (0.5, 0.9), (2.0, float("nan"))]
+    assert pareto_front(pts) == [0, 1, 3, 4]
