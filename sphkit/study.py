@@ -67,6 +67,9 @@ def stability_map(rows, x: str, y: str, out_png, facet: str | None = None, title
                 unit = "t*" if "failure_tstar" in r else "s"
                 a.add_patch(plt.Rectangle((j, i), 1, 1, color=COLOURS.get(c, "#9e9e9e")))
                 label = c if c == "stable" else f"{c}\n{unit} {t:.3g}" if t is not None else c
+                pen = r.get("penetration_max_dx")
+                if isinstance(pen, (int, float)) and np.isfinite(pen):
+                    label += f"\nwall {pen:.2f} dx"  # the deepest water particle beyond a wall face
                 a.text(j + 0.5, i + 0.5, label, ha="center", va="center", fontsize=7,
                        color="white" if c not in ("stable", "mach", "stopped") else "black")
                 grid[f"{fv}|{yv}|{xv}"] = {"facet": fv, y: yv, x: xv, "class": c, "failure_t": r.get("failure_t"),
