@@ -151,7 +151,37 @@ def _enable_cache(disp):
     try:
         disp._cache = _Cache(disp.py_func)
     except RuntimeError:  # no place to write the cache (e.g. code defined in a string)
-        pass
+        return
+    global _KeyedIndexFile
+    if _KeyedIndexFile is None:
+        _KeyedIndexFile = _keyed_index_file()
+    disp._cache._cache_file.__class__ = _KeyedIndexFile
+
+
+def _keyed_index_file():
+    from numba.core.caching import IndexDataCacheFile
+
+    class KeyedIndexFile(IndexDataCacheFile):
+        """numba's index + data files, with each entry's data file named after its key. numba numbers the data
+        files of one function name 1, 2, ...: two processes compiling two closures of the same name at once
+        (two sweep workers) both took number 1, one's code landed under the other's key, and a later run
+        loaded the wrong loop (a hang). Named by key, two entries never share a file; a lost index entry costs
+        one compilation."""
+
+        def save(self, key, data):
+            overloads = self._load_index()
+            name = overloads.get(key)
+            if name is None:
+                digest = hashlib.sha256(repr(key).encode()).hexdigest()[:15]
+                name = self._data_name(int(digest, 16))
+                overloads[key] = name
+                self._save_index(overloads)
+            self._save_data(name, data)
+
+    return KeyedIndexFile
+
+
+_KeyedIndexFile = None
 
 
 def pjit(fn=None, **kw):
