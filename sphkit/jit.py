@@ -25,6 +25,8 @@ _OPTIONS = dict(nogil=True, fastmath=FASTMATH, error_model="numpy", boundscheck=
 #: process-wide: it applies to every numba compilation after sphkit's first.
 INLINE_THRESHOLD = int(os.environ.get("SPHKIT_INLINE_THRESHOLD", "5000"))  # 0: LLVM's default
 _llvm_configured = []
+#: part of every cache key: entries written before the data files were named by key are never read
+CACHE_FORMAT = 2
 
 
 def _configure_llvm():
@@ -146,7 +148,7 @@ def _enable_cache(disp):
         _impl_class = _Impl
 
         def _index_key(self, sig, codegen):
-            return (sig, codegen.magic_tuple(), ("sphkit", digest, INLINE_THRESHOLD))
+            return (sig, codegen.magic_tuple(), ("sphkit", digest, INLINE_THRESHOLD, CACHE_FORMAT))
 
     try:
         disp._cache = _Cache(disp.py_func)
