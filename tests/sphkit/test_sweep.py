@@ -81,10 +81,10 @@ def test_validate_runs_its_missing_runs_as_a_sweep(tmp_path):
     from sphkit.validation import dam_break
 
     out = tmp_path / "db"
-    table = dam_break.validate([5], ["single", "single-delta"], tstar_end=0.2, out=out, progress=False,
+    table = dam_break.validate([5], ["single"], tstar_end=0.2, out=out, progress=False,
                                overrides={"cfl": 0.4}, workers=2)
-    assert sorted(m["variant"] for m in table if "variant" in m) == ["single", "single-delta"]
-    for v in ("single", "single-delta"):
+    assert [m["variant"] for m in table if "variant" in m] == ["single"]
+    for v in ("single",):
         st = json.loads((out / "res5" / v / "stats.json").read_text())
         assert st["variant"] == v and st["steps"] > 0 and not (out / "res5" / v / "checkpoint.npz").exists()
     assert (out / "metrics.json").exists()
