@@ -72,21 +72,12 @@ class PenetrationDetector(Detector):
         self.depth, self.count = float(depth), int(count)
 
     def detect(self, run):
-        from .diagnostics import wall_faces
+        from .diagnostics import wall_penetration
 
         s = run.solver
-        p = s.particles
-        fl = p.kind == FLUID
-        lo, hi = wall_faces(run.scene.domain, s.dx)
-        x, z = p.pos[fl, 0], p.pos[fl, 1]
-        sides = run.scene.walls.sides
-        depth = np.zeros(x.shape)
-        for side, d in (("left", lo[0] - x), ("right", x - hi[0]), ("bottom", lo[1] - z), ("top", z - hi[1])):
-            if side in sides:
-                depth = np.maximum(depth, d / s.dx)
-        n = int((depth > self.depth).sum())
+        n, deepest = wall_penetration(s.particles, run.scene.domain, run.scene.walls.sides, s.dx, beyond=self.depth)
         if n > self.count:
-            return f"{n} fluid particles deeper than {self.depth:g} dx beyond a wall face (deepest {depth.max():.2f} dx)"
+            return f"{n} fluid particles deeper than {self.depth:g} dx beyond a wall face (deepest {deepest:.2f} dx)"
         return None
 
 

@@ -113,9 +113,9 @@ def wall_faces(domain, dx):
     return lo, lo + n * dx
 
 
-def wall_penetration(particles, domain, sides, dx):
+def wall_penetration(particles, domain, sides, dx, beyond=0.5):
     """(count, deepest) of fluid particles beyond a wall face of the scene's domain: ``count`` those deeper than
-    half a particle spacing, ``deepest`` the largest depth in units of dx (0 when none is beyond a face).
+    ``beyond`` particle spacings (half a spacing by default), ``deepest`` the largest depth in units of dx (0 when none is beyond a face).
     ``domain`` is the scene's Box, its faces taken where the lattice puts them (:func:`wall_faces`); ``sides``
     the walled sides."""
     p = particles
@@ -127,42 +127,7 @@ def wall_penetration(particles, domain, sides, dx):
         if side in sides:
             depth = np.maximum(depth, d)
     depth /= dx
-    return int((depth > 0.5).sum()), float(depth.max()) if depth.size else 0.0
-
-
-class PenetrationObserver(Observer):
-    """Counts fluid particles beyond the walls' faces (:func:`wall_penetration`) every ``every`` simulated
-    seconds; writes ``penetration.csv`` (t, count deeper than 0.5 dx, deepest in dx)."""
-
-    name = "penetration"
-
-    def __init__(self, every: float | None = None):
-        self.every = every
-        self.rows = []
-
-    def _sample(self, run):
-        s = run.solver
-        n, deepest = wall_penetration(s.particles, run.scene.domain, run.scene.walls.sides, s.dx)
-        self.rows.append((s.time, n, deepest))
-
-    def start(self, run):
-        self._sample(run)
-
-    def resume(self, run, state):
-        self.rows = [tuple(r) for r in state.get("rows", [])]
-
-    def after_step(self, run):
-        s = run.solver
-        stride = 1 if self.every is None else max(1, int(round(self.every / s.dt)))
-        if s.step_count % stride == 0:
-            self._sample(run)
-
-    def state(self):
-        return {"rows": self.rows}
-
-    def write(self, run):
-        lines = ["t,count_beyond_half_dx,deepest_dx"] + [f"{t:.6g},{n},{d:.4f}" for t, n, d in self.rows]
-        atomic_write_text(run.out / "penetration.csv", "\n".join(lines) + "\n")
+    return int((depth > beyond).sum()), float(depth.max()) if depth.size else 0.0
 
 
 # --------------------------------------------------------------------------- free-surface gauges and the front
@@ -215,6 +180,22 @@ class _Sampled(Observer):
     def _write(self, path, header):
         lines = [",".join(header)] + [",".join(f"{v:.8g}" for v in r) for r in self.rows]
         atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+class PenetrationObserver(_Sampled):
+    """Counts fluid particles beyond the walls' faces (:func:`wall_penetration`) every ``every`` simulated
+    seconds; writes ``penetration.csv`` (t, count deeper than 0.5 dx, deepest in dx)."""
+
+    name = "penetration"
+
+    def sample(self, run):
+        s = run.solver
+        n, deepest = wall_penetration(s.particles, run.scene.domain, run.scene.walls.sides, s.dx)
+        return [s.time, n, deepest]
+
+    def write(self, run):
+        lines = ["t,count_beyond_half_dx,deepest_dx"] + [f"{t:.6g},{int(n)},{d:.4f}" for t, n, d in self.rows]
+        atomic_write_text(run.out / "penetration.csv", "\n".join(lines) + "\n")
 
 
 class GaugeObserver(_Sampled):

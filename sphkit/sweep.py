@@ -94,7 +94,19 @@ def expand(matrix: dict) -> list[dict]:
 
 
 # --------------------------------------------------------------------------- the kinds of case
-class SceneCase:
+class _Case:
+    """A kind of case: ``scene(spec, out)``; what else it records (``observers``) and reports (``metrics``)."""
+
+    @staticmethod
+    def observers(spec):
+        return []
+
+    @staticmethod
+    def metrics(spec, out: Path, summary: dict) -> dict:
+        return {}
+
+
+class SceneCase(_Case):
     """A scene (built-in or file) with the matrix's overrides; metrics from the run's summary."""
 
     @staticmethod
@@ -107,16 +119,8 @@ class SceneCase:
             base = str(Path(m["_dir"]) / base)
         return load_scene(base, {**(m.get("set") or {}), **spec["params"], "output.dir": str(out)})
 
-    @staticmethod
-    def observers(spec):
-        return []
 
-    @staticmethod
-    def metrics(spec, out: Path, summary: dict) -> dict:
-        return {}
-
-
-class DamBreakCase:
+class DamBreakCase(_Case):
     """``sphkit.validation.dam_break``'s scene of ``variant`` (an axis or ``set``, default ``multi``) at
     ``resolution``; its probes, penetration record and metrics (P1, P1t against the experiment)."""
 
@@ -186,7 +190,7 @@ class DamBreakCase:
         (out / "checkpoint.npz").unlink(missing_ok=True)
 
 
-class SinkingBoxCase:
+class SinkingBoxCase(_Case):
     """``sphkit.validation.sinking_box``'s scene of ``variant`` (``single``/``multi``) at l/dx =
     ``resolution``, to ``tstar``."""
 
@@ -201,14 +205,6 @@ class SinkingBoxCase:
         if variant not in sinking_box.VARIANTS:
             raise ValueError(f"variant {variant!r}: allowed {', '.join(sinking_box.VARIANTS)}")
         return sinking_box.scene_for(variant, resolution, float(m.get("tstar", 2.5)), out, over)
-
-    @staticmethod
-    def observers(spec):
-        return []
-
-    @staticmethod
-    def metrics(spec, out: Path, summary: dict) -> dict:
-        return {}
 
 
 #: the kinds of case a matrix names (``case = ...``)
