@@ -11,6 +11,7 @@ def sphkit_register(registry):
         body_rigid_2d as br,
         boundary_dummy_adami2012 as bda,
         boundary_dynamic_crespo2007 as bdc,
+        boundary_mirror_zhang2017 as bmz,
         density_diffusion_antuono2010 as dda,
         density_diffusion_molteni2009 as ddm,
         eos_linear_morris1997 as el,
@@ -18,6 +19,7 @@ def sphkit_register(registry):
         filter_mls_colagrossi2003 as fm,
         filter_shepard_colagrossi2003 as fs,
         formulation_density_monaghan1992 as fd,
+        formulation_riemann_rezavand2020 as fr,
         formulation_volume_colagrossi2003 as fv,
         initial_dam_break_greco2001 as idb,
         initial_hydrostatic as ih,
@@ -26,6 +28,8 @@ def sphkit_register(registry):
         kernel_cubic_spline_monaghan1985 as kc,
         kernel_renormalized_gaussian_colagrossi2003 as kg,
         kernel_wendland_c2_wendland1995 as kw,
+        surface_tension_csf_adami2010 as st,
+        transport_correction_zhang2021 as tc,
         viscosity_artificial_monaghan1992 as va,
         viscosity_laminar_morris1997 as vl,
         viscosity_none as vn,
@@ -38,11 +42,13 @@ def sphkit_register(registry):
     registry.add_eos(el.LinearEOS)
     registry.add_formulation(fv.VolumeColagrossi)
     registry.add_formulation(fd.DensityMonaghan)
+    registry.add_formulation(fr.RiemannRezavand2020)
     registry.add_viscosity(va.MonaghanArtificial)
     registry.add_viscosity(vl.LaminarMorris)
     registry.add_viscosity(vn.NoViscosity)
     registry.add_boundary(bda.DummyAdami)
     registry.add_boundary(bdc.DynamicCrespo)
+    registry.add_boundary(bmz.MirrorZhang2017)
     registry.add_filter(fs.Shepard)
     registry.add_filter(fs.NoFilter)
     registry.add_filter(fm.MovingLeastSquares)
@@ -55,3 +61,5 @@ def sphkit_register(registry):
     registry.add_term(bg.NoBodyForce)
     registry.add_term(ddm.DensityDiffusionMolteni2009)
     registry.add_term(dda.DensityDiffusionAntuono2010)
+    registry.add_term(tc.TransportCorrectionZhang2021)
+    registry.add_term(st.SurfaceTensionCSF)

@@ -5,13 +5,13 @@ dv_i/dt  = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2) grad_i W_ij
 Single-phase only in spirit: across a 1000:1 density jump it is known to fail.
 """
 
-from sphkit.interfaces import Formulation
+from sphkit.interfaces import PairFormulation
 from sphkit.jit import jit
 
 from .pair_terms import pressure_from_eos, rates_from_formulation
 
 
-class DensityMonaghan(Formulation):
+class DensityMonaghan(PairFormulation):
     """Monaghan's symmetric density-based continuity and momentum."""
 
     name = "density"

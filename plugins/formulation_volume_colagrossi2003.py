@@ -6,13 +6,13 @@ A pair from two phases uses the neighbour's volume V_j = m_j / rho_j, never its 
 Contributions: the ``pressure`` pass (p from each phase's EOS, Eq. 10) and two terms of the rates pass.
 """
 
-from sphkit.interfaces import Formulation
+from sphkit.interfaces import PairFormulation
 from sphkit.jit import jit
 
 from .pair_terms import pressure_from_eos, rates_from_formulation
 
 
-class VolumeColagrossi(Formulation):
+class VolumeColagrossi(PairFormulation):
     """Eqs 8-9 of Cao et al.: volume-based, momentum-conserving across phases."""
 
     name = "volume"

@@ -228,7 +228,7 @@ def cmd_validate(args) -> int:
     if args.case == "sinking-box":
         from .validation import sinking_box
 
-        variants = _names(args.variants) or list(sinking_box.VARIANTS)
+        variants = _names(args.variants) or list(sinking_box.DEFAULT_VARIANTS)
         bad = [v for v in variants if v not in sinking_box.VARIANTS]
         if bad:
             print(f"error: --variants: unknown {bad}; allowed: {', '.join(sinking_box.VARIANTS)}", file=sys.stderr)
@@ -237,6 +237,16 @@ def cmd_validate(args) -> int:
                              out=args.out or "out/validate-sinking-box", progress=not args.quiet,
                              dry_run=args.dry_run, max_cost=args.max_cost, overrides=_parse_set(args.set),
                              workers=args.workers, scheduler=args.scheduler)
+        return 0
+    if args.case == "droplet":
+        from .validation import droplet
+
+        variants = _names(args.variants) or list(droplet.VARIANTS)
+        bad = [v for v in variants if v not in droplet.VARIANTS]
+        if bad:
+            raise UsageError(f"--variants: unknown {bad}; allowed: {', '.join(droplet.VARIANTS)}")
+        droplet.validate(args.resolution or [20, 40], variants, out=args.out or "out/validate-droplet",
+                         progress=not args.quiet, dry_run=args.dry_run, overrides=_parse_set(args.set))
         return 0
     from .validation import dam_break
 
@@ -349,10 +359,13 @@ def _main(argv=None) -> int:
     p.add_argument("-v", "--verbose", action="store_true", help="show parameters")
     p.set_defaults(fn=cmd_plugins)
     v = sub.add_parser("validate", help="validation cases against published data")
-    v.add_argument("case", choices=["dam-break", "sinking-box"])
-    v.add_argument("--resolution", type=int, nargs="+", help="h_w/dx (default 40) or l/dx (default 25)")
+    v.add_argument("case", choices=["dam-break", "sinking-box", "droplet"])
+    v.add_argument("--resolution", type=int, nargs="+", help="h_w/dx (default 40), l/dx (default 25) or R/dx "
+                                                             "(default 20 40)")
     v.add_argument("--variants", nargs="+", help="comma- or space-separated; dam-break: single multi "
-                                                 "multi-noshepard (default) multi-mls; sinking-box: single multi")
+                                                 "multi-noshepard (default), multi-mls, single-delta, multi-delta, "
+                                                 "multi-riemann, multi-riemann-physical; sinking-box: single multi "
+                                                 "(default), multi-riemann; droplet: static oscillating (default)")
     v.add_argument("--tstar", type=float, help="end time in t* (dam break 7, box 2.5)")
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")

@@ -235,3 +235,59 @@ class FrontObserver(_Sampled):
 
     def write(self, run):
         self._write(run.out / "front.csv", ["t", "x_front", "z_max"])
+
+
+def air_pockets(pos, volume, dx, link=1.5, min_particles=3):
+    """Connected regions of one (light) phase's particles: two particles are linked when closer than ``link``
+    dx (a water layer one particle thick separates them: 2 dx apart). Returns the areas (sum of m/rho) of
+    every region but the largest (the open air), largest first, counting regions of >= ``min_particles``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(pos)
+    if n == 0:
+        return np.zeros(0)
+    pairs = cKDTree(pos).query_pairs(link * dx, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else \
+        coo_matrix((n, n))
+    k, label = connected_components(g, directed=False)
+    counts = np.bincount(label, minlength=k)
+    area = np.bincount(label, weights=volume, minlength=k)
+    order = np.argsort(-counts)
+    rest = [area[c] for c in order[1:] if counts[c] >= min_particles]
+    return np.sort(np.array(rest, float))[::-1]
+
+
+class AirPocketObserver(_Sampled):
+    """Trapped pockets of the light phase ``phase`` (:func:`air_pockets`) every ``every`` simulated seconds;
+    writes ``pockets.csv`` (t, number of pockets, the largest's area, all pockets' area [m^2 per unit length])."""
+
+    name = "pockets"
+
+    def __init__(self, phase: int, every: float | None = None):
+        super().__init__(every)
+        self.phase = int(phase)
+
+    def sample(self, run):
+        p, dx = run.solver.particles, run.solver.dx
+        m = (p.kind == FLUID) & (p.phase == self.phase)
+        a = air_pockets(p.pos[m], p.mass[m] / p.rho[m], dx)
+        return [run.solver.time, len(a), float(a[0]) if len(a) else 0.0, float(a.sum())]
+
+    def write(self, run):
+        self._write(run.out / "pockets.csv", ["t", "pockets", "largest_area", "total_area"])
+
+
+def pocket_history(rows, min_area):
+    """(time the first pocket of at least ``min_area`` closes, its area then, the smallest largest-pocket area
+    after it relative to that area) from :class:`AirPocketObserver` rows; NaNs when none closes."""
+    rows = np.asarray(rows, float).reshape(-1, 4)
+    big = np.flatnonzero(rows[:, 2] >= min_area)
+    if not len(big):
+        return float("nan"), float("nan"), float("nan")
+    k = big[0]
+    a0 = rows[k, 2]
+    later = rows[k:, 2]
+    later = later[later > 0]
+    return float(rows[k, 0]), float(a0), float(later.min() / a0)

@@ -289,6 +289,17 @@ class Formulation(SchemePart):
 
     role = "continuity and pressure gradient"
 
+    @property
+    def needs_wall_state(self) -> bool:
+        """Whether the rates read the wall particles' pressure and density (set by the boundary model's
+        ``walls`` pass); a formulation that forms the wall state per pair itself says False."""
+        return True
+
+
+class PairFormulation(Formulation):
+    """A formulation given by two scalar pair functions of the two particles' states (the adapters of
+    ``sphkit_plugins.pair_terms`` turn them into rates-pass terms)."""
+
     @abstractmethod
     def make_pair(self):
         """Jitted ``continuity(rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz) -> drho_i/dt`` contribution
@@ -335,6 +346,9 @@ class BoundaryModel(SchemePart):
     ``walls`` pass (:data:`sphkit.passes.WALLS`)."""
 
     role = "wall state"
+    #: whether the ``walls`` pass gives wall and body particles a pressure and density of their own (a
+    #: formulation whose ``needs_wall_state`` is true reads them)
+    provides_wall_state: ClassVar[bool] = True
     layers: int = Field(3, ge=1, le=8, description="number of wall particle layers")
 
 

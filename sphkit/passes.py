@@ -78,7 +78,9 @@ class Contribution:
     arrays (or extra fields) the functions read and write, shown by ``describe()``. A pair function may add
     into its own target i's extra fields (``d.extra[i, k] += ...``: more sums than the three, race-free in
     both loops, since a loop writes a particle's sums from one thread only); any other write belongs in a pass
-    whose spec has ``symmetric = False``."""
+    whose spec has ``symmetric = False``. A pair function that does such a write and returns zeros (a sum kept
+    for a later pass) says ``pure = False``: it runs in the pass but is left out of the fused function that
+    later passes get through ``needs`` (which would repeat the write from another loop)."""
 
     pass_: PassSpec
     pair: Callable | None = None
@@ -88,6 +90,7 @@ class Contribution:
     sources: tuple | None = None
     pairs: str = "all"
     needs: str | None = None
+    pure: bool = True
     label: str = ""
     reads: tuple = ()
     writes: tuple = ()
@@ -298,7 +301,7 @@ def _compile_pass(spec, contribs, ctx, built):
             fn = _chain(fn, f)
         return CompiledPass(spec, labels, make_particle_pass(fn, kind_mask(*spec.targets)), **rw)
     tmask, smask = kind_mask(*spec.targets), kind_mask(*spec.sources)
-    terms, parts, fin = [], [], []
+    terms, pure, parts, fin = [], [], [], []
     for c in contribs:
         fn = c.pair
         if fn is not None and c.needs is not None:
@@ -312,6 +315,8 @@ def _compile_pass(spec, contribs, ctx, built):
             if ct != tmask or cs != smask or c.pairs != "all":
                 fn = _masked(fn, ct, cs, c.pairs)
             terms.append(fn)
+            if c.pure:
+                pure.append(fn)
         if c.particle is not None:
             parts.append(c.particle)
         if c.finalize is not None:
@@ -338,6 +343,8 @@ def _compile_pass(spec, contribs, ctx, built):
     gather = make_interaction(pair, writer, tmask, smask, include_self=spec.include_self)
     run = (make_symmetric_interaction(pair, pair_both, writer, tmask, smask)
            if spec.symmetric and not spec.include_self else gather)
+    if len(pure) != len(terms):  # what a later pass may call: the terms without side effects
+        pair = _with_geometry(fuse_pairs(pure), spec.gradient, spec.include_self, ctx.grad_factor)[0]
     return CompiledPass(spec, labels, run, gather=gather, pair=pair, **rw)
 
 

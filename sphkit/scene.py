@@ -73,6 +73,17 @@ class Block(_Model):
     min: Vec2 | None = Field(None, description="lower-left corner (x, z) [m]")
     max: Vec2 | None = Field(None, description="upper-right corner (x, z) [m]")
     fill: bool = Field(False, description="fill the rest of the domain (min/max not given)")
+    shape: Literal["rectangle", "ellipse"] = Field("rectangle", description="the rectangle min-max, or the ellipse "
+                                                                            "inscribed in it (a circle in a square)")
+
+    def contains(self, pts):
+        """Which points the block holds (a fill block: none; it takes the rest)."""
+        box = Box(min=self.min, max=self.max)
+        if self.shape == "rectangle":
+            return box.contains(pts)
+        c = 0.5 * (np.asarray(self.min, float) + np.asarray(self.max, float))
+        ax = 0.5 * (np.asarray(self.max, float) - np.asarray(self.min, float))
+        return (((pts - c) / ax) ** 2).sum(1) < 1.0
 
     @model_validator(mode="after")
     def _shape(self):
@@ -367,7 +378,7 @@ class Scene(_Model):
         for k, b in enumerate(self.blocks):
             if b.fill:
                 continue
-            m = (phase < 0) & Box(min=b.min, max=b.max).contains(pts)
+            m = (phase < 0) & b.contains(pts)
             if not m.any():
                 raise ValueError(f"blocks[{k}]: {b.min}-{b.max} holds no particle centre at dx = {dx} (a block "
                                  f"narrower than dx makes no particles); enlarge it or refine dx")

@@ -56,6 +56,11 @@ class Scheme:
         if isinstance(terms, (str, dict)):
             raise TypeError("terms: a list of term names or {'name': ...} dicts")
         self.terms = [reg.create("term", t) for t in terms]
+        if self.formulation.needs_wall_state and not self.boundary.provides_wall_state:
+            raise ValueError(f"scheme.boundary = {self.boundary.name!r} gives the walls no pressure or density, and "
+                             f"scheme.formulation = {self.formulation.name!r} reads them; use a boundary that sets a "
+                             f"wall state (e.g. 'dummy-adami') or a formulation that mirrors the fluid itself "
+                             f"(e.g. 'riemann' with wall_state = 'mirror')")
 
     def parts(self, bodies=()):
         """The methods that contribute passes: the roles, the extra terms, one body of each class."""

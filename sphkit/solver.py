@@ -188,12 +188,14 @@ class Solver:
             return
         if any(q.spec.fresh for q in passes):  # e.g. a filter that counts the walls: their state of now
             d, g = self.prepare()
-        else:
+        elif any(q.spec.loop == "pair" for q in passes):
             t0 = time.perf_counter()
             d = self.particles.data()
             self.grid.bin(self.particles.pos)
             g = self.grid.data()
             self.timers["neighbours"] += time.perf_counter() - t0
+        else:  # particle passes only: no neighbour grid needed
+            d, g = self.particles.data(), None
         self.pipeline.run(passes, d, g, self.timers)
 
     def apply_filter(self):

@@ -32,6 +32,17 @@ P1T_Z = P1_Z - SENSOR / 2
 #: (nearly) P1's height (De Courcy et al. 2024, Comput. Methods Appl. Mech. Eng. 420, 116700)
 DECOURCY_P4_Z = 0.1642
 
+#: the scheme of the Riemann variants (docs/methods.md, "Riemann-SPH"): c0 of both phases = the paper's c_w
+RIEMANN = {"scheme.formulation": {"name": "riemann"}, "scheme.boundary": {"name": "mirror", "layers": 3},
+           "scheme.viscosity": "none", "scheme.filter": "none",
+           # the correction on both phases (Rezavand et al. correct the light phase only: at h_w/dx = 20 the water then
+           # disorders, air fills its gaps and P1t rings with std 0.30 over t* 3.5-5.5; with both, 0.075)
+           "scheme.terms": [{"name": "transport-correction", "phases": [0, 1]}],
+           "phases.water.eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 42.02},
+           "phases.air.stiffness_from": None,
+           "phases.air.eos": {"name": "linear", "rho0": 1.29, "sound_speed": 42.02},
+           # one sound speed: air under the front compresses by p / (rho_a c^2) (rho/rho0 1.6 at h_w/dx = 20)
+           "checks.density_bounds": [0.2, 5.0]}
 VARIANTS = {
     "single": ("dam-break-single", {}),
     "multi": ("dam-break", {}),
@@ -42,6 +53,12 @@ VARIANTS = {
     # place of the periodic Shepard filter (plugins/density_diffusion_antuono2010.py)
     "single-delta": ("dam-break-single", {"scheme.filter": "none", "scheme.terms": [{"name": "delta-antuono"}]}),
     "multi-delta": ("dam-break", {"scheme.filter": "none", "scheme.terms": [{"name": "delta-antuono"}]}),
+    # not in the paper: the two-phase Riemann-SPH of Rezavand et al. 2020 (plugins/formulation_riemann_rezavand2020.py)
+    # with their linear EOS and one sound speed for both phases (c_a = c_w: 12.45 times fewer steps than the paper's
+    # one-B Tait pair), mirrored walls, no artificial viscosity and no filter
+    "multi-riemann": ("dam-break", RIEMANN),
+    # the same with physical air, c_a = 340 m/s (Huang, Sun et al. 2025, arXiv 2505.10215)
+    "multi-riemann-physical": ("dam-break", {**RIEMANN, "phases.air.eos.sound_speed": 340.0}),
 }
 #: the window of the ringing measure: the standard deviation of P1 over t* in [3.5, 5.5], after the first impact
 #: and before the plunging jet closes (a smooth run reads a slowly varying pressure there)
@@ -79,7 +96,7 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
     ``stats.json``. Probe, energy and snapshot data are written with every checkpoint (every
     ``checkpoint_minutes`` of wall time), so nothing computed is lost. ``stats.json``'s ``wall_s`` is the
     wall time of every call that made the run."""
-    from ..diagnostics import PenetrationObserver
+    from ..diagnostics import AirPocketObserver, PenetrationObserver
     from ..output import atomic_write_text
     from ..runner import CHECKPOINT, run_scene
 
@@ -87,8 +104,11 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
     over = {"output.checkpoint_minutes": checkpoint_minutes, "output.energy": True, **(overrides or {})}
     scene = scene_for(variant, resolution, tstar_end, out, over)
     ckpt = out / CHECKPOINT
+    observers = [_DamBreakRecord(), PenetrationObserver(every=0.01 * T_SCALE)]
+    if len(scene.phases) > 1:  # the trapped air (the light phase, index 1)
+        observers.append(AirPocketObserver(phase=1, every=0.05 * T_SCALE))
     st = run_scene(scene, progress=progress, resume=ckpt.exists() and not (out / "stats.json").exists(),
-                   observers=[_DamBreakRecord(), PenetrationObserver(every=0.01 * T_SCALE)],
+                   observers=observers,
                    label=f"{variant} h_w/dx={resolution}",
                    continue_hint="the same command continues it")
     if st["signal"]:
@@ -188,6 +208,22 @@ def penetration(out: Path):
         return float("nan"), float("nan")
     d = np.loadtxt(f, delimiter=",", skiprows=1, ndmin=2)
     return (float(d[:, 1].max()), float(d[:, 2].max())) if len(d) else (float("nan"), float("nan"))
+
+
+#: a pocket counts once it holds this fraction of h_w^2 (at h_w/dx = 40: about 16 air particles)
+POCKET_MIN_AREA = 0.01 * H_W ** 2
+
+
+def pockets(out: Path):
+    """(t* the first trapped air pocket of at least POCKET_MIN_AREA closes, its area / h_w^2, its smallest later
+    area relative to that) from ``pockets.csv``; NaNs when the run wrote none or none closed."""
+    from ..diagnostics import pocket_history
+
+    f = Path(out) / "pockets.csv"
+    if not f.exists():
+        return float("nan"), float("nan"), float("nan")
+    t, a0, ratio = pocket_history(np.loadtxt(f, delimiter=",", skiprows=1, ndmin=2), POCKET_MIN_AREA)
+    return t / T_SCALE, a0 / H_W ** 2, ratio
 
 
 def metrics(t, p, exp=None, energy_eps=None):
@@ -375,6 +411,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
                 m.update({f"p1t_{k}": val for k, val in metrics(t, p1t, exp).items()
                           if k in ("onset", "peak1", "peak1_t", "peak2", "peak2_t", "rms_2_7", "std_35_55")})
             m["penetration_max_count"], m["penetration_max_dx"] = penetration(res_dir / v)
+            m["pocket_close_t"], m["pocket_area"], m["pocket_min_ratio"] = pockets(res_dir / v)
             m.update(variant=v, resolution=r, particles=st["particles"], steps=st["steps"], wall_s=st["wall_s"],
                      particle_steps_per_s=st["particle_steps_per_s"], tstar_end=float(t[-1]),
                      error=st.get("error"))
@@ -421,7 +458,8 @@ def speed_accuracy_chart(path, table):
 def print_table(table):
     cols = ["resolution", "variant", "particles", "steps", "wall_s", "particle_steps_per_s", "onset", "peak1",
             "peak1_t", "peak2", "peak2_t", "rms_2_7", "rms_dc_2_7", "eps_end", "p1t_peak1", "p1t_peak2",
-            "p1t_rms_2_7", "p1t_std_35_55", "penetration_max_count", "penetration_max_dx", "tstar_end"]
+            "p1t_rms_2_7", "p1t_std_35_55", "penetration_max_count", "penetration_max_dx", "pocket_close_t",
+            "pocket_min_ratio", "tstar_end"]
     print(" ".join(f"{c[:12]:>12s}" for c in cols))
     for m in table:
         cells = []

@@ -12,16 +12,28 @@ import numpy as np
 
 L, G = 1.0, 1.0
 T_SCALE = math.sqrt(3 * L / G)
-VARIANTS = {"single": "sinking-box-single", "multi": "sinking-box"}
+#: the Riemann-SPH of Rezavand et al. 2020 (docs/methods.md, "Riemann-SPH") on the paper's multi-phase scene: their
+#: linear EOS with one sound speed (c0 of both phases = the paper's c_h), mirrored walls and body, the paper's physical
+#: viscosity (Eq. 21) kept, no filter, the transport correction on both phases (as the dam break's variant)
+RIEMANN = {"scheme.formulation": {"name": "riemann"}, "scheme.boundary": {"name": "mirror", "layers": 3},
+           "scheme.filter": "none", "scheme.terms": [{"name": "transport-correction", "phases": [0, 1]}],
+           "phases.heavy.eos": {"name": "linear", "rho0": 1.0, "sound_speed": 17.3205},
+           "phases.light.stiffness_from": None,
+           "phases.light.eos": {"name": "linear", "rho0": 0.001, "sound_speed": 17.3205},
+           "checks.density_bounds": [0.2, 5.0]}
+#: variant -> (scene, overrides)
+VARIANTS = {"single": ("sinking-box-single", {}), "multi": ("sinking-box", {}), "multi-riemann": ("sinking-box", RIEMANN)}
+#: what runs when no variant is named: the paper's two
+DEFAULT_VARIANTS = ("single", "multi")
 
 
 def scene_for(variant, resolution, tstar_end, out, overrides=None):
     from ..scene import load_scene
 
-    return load_scene(VARIANTS[variant], {"dx": L / resolution, "end_time": tstar_end * T_SCALE,
-                                          "output.dir": str(out), "output.every": 0.25 * T_SCALE,
-                                          "output.probe_every": 0.01 * T_SCALE,
-                                          "output.checkpoint_minutes": 10.0, **(overrides or {})})
+    name, extra = VARIANTS[variant]
+    return load_scene(name, {"dx": L / resolution, "end_time": tstar_end * T_SCALE, "output.dir": str(out),
+                             "output.every": 0.25 * T_SCALE, "output.probe_every": 0.01 * T_SCALE,
+                             "output.checkpoint_minutes": 10.0, **extra, **(overrides or {})})
 
 
 def estimate(variant, resolution, tstar_end, overrides=None):

@@ -1,0 +1,133 @@
+"""Surface tension as a continuum surface force (Brackbill, Kothe & Zemach 1992) in the SPH form of Adami, Hu &
+Adams 2010 (J. Comput. Phys. 229, 5011): colour gradient, reproducing-divergence curvature, force.
+
+For the phase pair (a, b) with coefficient sigma, the colour is c = 1 on phase a and 0 on phase b; every sum
+runs over fluid particles of the two phases (walls and other phases take no part):
+    n_i = sum_j (c_j - c_i) grad_i W_ij V_j                                  (colour gradient, into phase a)
+    kappa_i = d sum_j phi_ij (n^_i - n^_j) . grad_i W_ij V_j / sum_j phi_ij r_ij |grad_i W_ij| V_j   (Eq. 20,
+              as kappa = -div n^; phi_ij = 1 where both normals are reliable, |n| > min_normal / h)
+    a_i += sigma kappa_i n_i / rho_i                                          (Eq. 16, F = sigma kappa grad c)
+A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D). Two pre-passes on the
+pipeline (``csf-normal-a-b`` and ``csf-curvature-a-b``, the normal and the curvature kept in three extra fields
+named after the pair, written to VTU as any extra field) and a per-particle term of the rates pass.
+"""
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from sphkit.interfaces import Term
+from sphkit.jit import jit
+from sphkit.particles import FLUID
+from sphkit.passes import RATES, Contribution, PassSpec
+
+
+class SurfaceTensionCSF(Term):
+    """CSF surface tension between two phases (Adami et al. 2010)."""
+
+    name = "surface-tension-csf"
+    reference = "Brackbill, Kothe & Zemach 1992; Adami, Hu & Adams 2010, J Comput Phys 229 (Eqs 16, 20)"
+    role = "surface tension"
+    sigma: float = Field(gt=0.0, description="surface tension coefficient of the phase pair [N/m]")
+    phases: tuple[int, int] = Field((0, 1), description="the phase pair (a, b): colour 1 on a, 0 on b")
+    min_normal: float = Field(0.01, gt=0.0, description="a normal is reliable where |n| h exceeds this [-] "
+                                                        "(Morris 2000)")
+
+    @field_validator("phases")
+    @classmethod
+    def _two(cls, v):
+        if v[0] == v[1]:
+            raise ValueError(f"phases {tuple(v)}: two different phase indices")
+        return v
+
+    def _fields(self):
+        a, b = self.phases
+        return tuple(f"csf{a}{b}_{n}" for n in ("nx", "nz", "kappa"))
+
+    def extra_fields(self):
+        return self._fields()
+
+    def make(self, ctx):
+        a, b = (int(k) for k in self.phases)
+        if max(a, b) >= len(ctx.phases):
+            raise ValueError(f"surface-tension-csf.phases: {self.phases} names a phase the scene lacks "
+                             f"(0..{len(ctx.phases) - 1})")
+        knx, knz, kk = (ctx.field_index(n) for n in self._fields())
+        sigma = float(self.sigma)
+        n_min = float(self.min_normal) / ctx.h
+        dim = float(ctx.dim)
+        normal = PassSpec(f"csf-normal-{a}-{b}", "pair", targets=(FLUID,), sources=(FLUID,), order=26.0,
+                          timer="rates")
+        curvature = PassSpec(f"csf-curvature-{a}-{b}", "pair", targets=(FLUID,), sources=(FLUID,), order=27.0,
+                             timer="rates")
+
+        @jit
+        def colour_grad(i, j, rx, rz, r, r2, gwx, gwz, d):
+            pi, pj = d.phase[i], d.phase[j]
+            if (pi != a and pi != b) or (pj != a and pj != b) or pi == pj:
+                return 0.0, 0.0, 0.0
+            dc = (1.0 if pj == a else 0.0) - (1.0 if pi == a else 0.0)
+            v = d.mass[j] / d.rho[j]
+            return dc * v * gwx, dc * v * gwz, 0.0
+
+        @jit
+        def store_normal(i, s0, s1, s2, d):
+            d.extra[i, knx] = s0
+            d.extra[i, knz] = s1
+
+        @jit
+        def div_terms(i, j, rx, rz, r, r2, gwx, gwz, d):
+            pi, pj = d.phase[i], d.phase[j]
+            if (pi != a and pi != b) or (pj != a and pj != b):
+                return 0.0, 0.0, 0.0
+            e = d.extra
+            nix, niz = e[i, knx], e[i, knz]
+            njx, njz = e[j, knx], e[j, knz]
+            mi = np.sqrt(nix * nix + niz * niz)
+            mj = np.sqrt(njx * njx + njz * njz)
+            if mi <= n_min or mj <= n_min:
+                return 0.0, 0.0, 0.0
+            v = d.mass[j] / d.rho[j]
+            num = ((nix / mi - njx / mj) * gwx + (niz / mi - njz / mj) * gwz) * v
+            den = r * np.sqrt(gwx * gwx + gwz * gwz) * v
+            return num, den, 0.0
+
+        @jit
+        def store_curvature(i, s0, s1, s2, d):
+            d.extra[i, kk] = dim * s0 / s1 if s1 > 0.0 else 0.0
+
+        @jit
+        def force(i, d):
+            e = d.extra
+            nx, nz = e[i, knx], e[i, knz]
+            if nx * nx + nz * nz <= n_min * n_min:
+                return 0.0, 0.0, 0.0
+            s = sigma * e[i, kk] / d.rho[i]
+            return 0.0, s * nx, s * nz
+
+        f = self._fields()
+        return [Contribution(normal, pair=colour_grad, finalize=store_normal, label=self.name,
+                             reads=("phase", "mass", "rho"), writes=f[:2]),
+                Contribution(curvature, pair=div_terms, finalize=store_curvature, label=self.name,
+                             reads=("phase", "mass", "rho") + f[:2], writes=f[2:]),
+                Contribution(RATES, particle=force, label=self.name, reads=f + ("rho",), writes=("acc",))]
+
+    def reference_np(self, pos, rho, mass, phase, kind, grad_np, h, dim=2):
+        """(n (n, 2), kappa (n,), acceleration (n, 2)) for every particle, all pairs in numpy (tests)."""
+        a, b = self.phases
+        r = pos[:, None, :] - pos[None, :, :]
+        r2 = (r ** 2).sum(-1)
+        inpair = (kind == FLUID) & np.isin(phase, (a, b))
+        ok = (r2 > 0) & inpair[:, None] & inpair[None, :]
+        gw = np.where(ok, grad_np(np.where(r2 > 0, r2, 1.0)), 0.0)[..., None] * r
+        c = (phase == a).astype(float)
+        V = (mass / rho)[None, :]
+        n = (((c[None, :] - c[:, None]) * V)[..., None] * gw).sum(1)
+        mag = np.linalg.norm(n, axis=1)
+        good = mag > self.min_normal / h
+        nh = n / np.where(good, mag, 1.0)[:, None]
+        phi = ok & good[:, None] & good[None, :]
+        num = (np.where(phi, 1.0, 0.0) * ((nh[:, None, :] - nh[None, :, :]) * gw).sum(-1) * V).sum(1)
+        den = (np.where(phi, 1.0, 0.0) * np.sqrt(r2) * np.linalg.norm(gw, axis=-1) * V).sum(1)
+        kappa = np.where(den > 0, dim * num / np.where(den > 0, den, 1.0), 0.0)
+        acc = np.where(good[:, None], self.sigma * kappa[:, None] * n / rho[:, None], 0.0)
+        return n, kappa, acc

@@ -1,0 +1,91 @@
+"""Transport-velocity correction of the light phase: a position shift towards a uniform particle distribution
+(Adami, Hu & Adams 2013, J. Comput. Phys. 255, 292, the transport velocity; in the position-correction form of
+Zhang, Rezavand & Hu 2021, J. Comput. Phys. 429, 110028, section 2.3, as Rezavand, Zhang & Hu 2020 apply it
+to the light phase of water-air flows).
+
+After every step, each fluid particle i of a corrected phase moves by
+    delta x_i = -2 alpha h^2 sum_j V_j grad_i W_ij        (every neighbour: both phases, walls and bodies)
+which vanishes on a uniform lattice and pushes a particle out of a cluster (the tensile instability of a
+light phase under tension, and light particles entering gaps of the heavy phase). alpha = 0.2 as Zhang et al.
+The shift is |delta x_i| ~ alpha h (1 - completeness of i's stencil): near a wall the stencil is completed by
+the wall particles, so a light particle is not pulled into the wall. The velocity is left alone (a correction of
+the transport, not of the momentum).
+The sum is taken in the rates pass (a term that writes i's two extra fields and adds nothing to the rates; the
+particle pass ``transport-clear`` zeroes them before each evaluation), so the correction costs no neighbour loop
+of its own; after the step, ``transport-shift`` moves the particles by the last evaluation's sums (taken at
+that evaluation's positions).
+"""
+
+from pydantic import Field
+
+from sphkit.interfaces import Term
+from sphkit.jit import jit
+from sphkit.particles import FLUID
+from sphkit.passes import RATES, Contribution, PassSpec
+
+FIELDS = ("transport_sum_x", "transport_sum_z")  #: sum_j V_j grad_i W_ij of the last rate evaluation
+
+
+class TransportCorrectionZhang2021(Term):
+    """The light phase's position correction of Zhang, Rezavand & Hu (2021)."""
+
+    name = "transport-correction"
+    reference = "Adami, Hu & Adams 2013; Zhang, Rezavand & Hu 2021, J Comput Phys 429 (Eq. 14); Rezavand et al. 2020"
+    role = "particle shifting (transport velocity)"
+    alpha: float = Field(0.2, gt=0.0, le=1.0, description="shift coefficient alpha of delta x = -2 alpha h^2 "
+                                                           "sum V_j grad W [-] (Zhang et al. 2021: 0.2)")
+    phases: list[int] | None = Field(None, description="phase indices corrected; default: every phase lighter "
+                                                       "than the heaviest")
+    every: int = Field(1, ge=1, description="after every this many steps")
+
+    def extra_fields(self):
+        return FIELDS
+
+    def make(self, ctx):
+        rho0 = [e.rho0 for e in ctx.phases]
+        chosen = self.phases if self.phases is not None else [k for k, r in enumerate(rho0) if r < max(rho0)]
+        bad = [k for k in chosen if not 0 <= k < len(rho0)]
+        if bad:
+            raise ValueError(f"transport-correction.phases: {bad} is not a phase index (0..{len(rho0) - 1})")
+        mask = 0
+        for k in chosen:
+            mask |= 1 << int(k)
+        k_dx, k_dz = (ctx.field_index(n) for n in FIELDS)
+        scale = -2.0 * float(self.alpha) * ctx.h * ctx.h
+        every = int(self.every)
+        clear = PassSpec("transport-clear", "particle", targets=(FLUID,), order=24.5, timer="rates")
+        shift = PassSpec("transport-shift", "particle", targets=(FLUID,), order=61.0, when="step", every=every,
+                         timer="filter")
+
+        @jit
+        def zero(i, d):
+            d.extra[i, k_dx] = 0.0
+            d.extra[i, k_dz] = 0.0
+
+        @jit
+        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
+            if (mask >> d.phase[i]) & 1:
+                v = d.mass[j] / d.rho[j]
+                d.extra[i, k_dx] += v * gwx
+                d.extra[i, k_dz] += v * gwz
+            return 0.0, 0.0, 0.0
+
+        @jit
+        def move(i, d):
+            d.pos[i, 0] += scale * d.extra[i, k_dx]
+            d.pos[i, 1] += scale * d.extra[i, k_dz]
+
+        return [Contribution(clear, particle=zero, label=self.name, writes=FIELDS),
+                Contribution(RATES, pair=pair, pure=False, label=self.name, reads=("mass", "rho", "phase"),
+                             writes=FIELDS),
+                Contribution(shift, particle=move, label=self.name, reads=FIELDS, writes=("pos",))]
+
+    def shift_np(self, pos, rho, mass, phase, kind, grad_np, h, phases):
+        """delta x (n, 2) of every particle, all pairs in numpy (tests); ``phases`` the corrected indices."""
+        import numpy as np
+
+        r = pos[:, None, :] - pos[None, :, :]
+        r2 = (r ** 2).sum(-1)
+        ok = (r2 > 0) & (kind[:, None] == FLUID) & np.isin(phase, phases)[:, None]
+        gw = np.where(ok, grad_np(np.where(r2 > 0, r2, 1.0)), 0.0)[..., None] * r
+        return -2.0 * self.alpha * h * h * ((mass / rho)[None, :, None] * gw).sum(1)
