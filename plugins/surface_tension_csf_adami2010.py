@@ -7,7 +7,10 @@ runs over fluid particles of the two phases (walls and other phases take no part
     kappa_i = d sum_j phi_ij (n^_i - n^_j) . grad_i W_ij V_j / sum_j phi_ij r_ij |grad_i W_ij| V_j   (Eq. 20,
               as kappa = -div n^; phi_ij = 1 where both normals are reliable, |n| > min_normal / h)
     a_i += sigma kappa_i n_i / rho_i                                          (Eq. 16, F = sigma kappa grad c)
-A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D). Two pre-passes on the
+A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D). The reliability threshold
+is low (1e-4 / h): the normalised divergence restricted to a narrower band is biased high on a circle (the
+|n|-weighted curvature of the lattice circle reads 1.051 / R at R/dx = 20 and 1.058 / R at 40 with Morris's
+0.01 / h, 1.019 and 1.023 with 1e-4 / h, where the whole colour-gradient band takes part). Two pre-passes on the
 pipeline (``csf-normal-a-b`` and ``csf-curvature-a-b``, the normal and the curvature kept in three extra fields
 named after the pair, written to VTU as any extra field) and a per-particle term of the rates pass.
 """
@@ -29,8 +32,8 @@ class SurfaceTensionCSF(Term):
     role = "surface tension"
     sigma: float = Field(gt=0.0, description="surface tension coefficient of the phase pair [N/m]")
     phases: tuple[int, int] = Field((0, 1), description="the phase pair (a, b): colour 1 on a, 0 on b")
-    min_normal: float = Field(0.01, gt=0.0, description="a normal is reliable where |n| h exceeds this [-] "
-                                                        "(Morris 2000)")
+    min_normal: float = Field(1e-4, gt=0.0, description="a normal is reliable where |n| h exceeds this [-] (the "
+                                                        "colour gradient peaks at ~0.55; Morris 2000 used 0.01)")
 
     @field_validator("phases")
     @classmethod

@@ -45,8 +45,11 @@ def cases(quick=False):
     if quick:
         return [("dam-break multi h_w/dx=20", "dam-break", {"dx": H_W / 20}),
                 ("dam-break single h_w/dx=20", "dam-break-single", {"dx": H_W / 20})]
+    from .validation.dam_break import RIEMANN
+
     out = [("dam-break multi h_w/dx=60", "dam-break", {"dx": H_W / 60}),
            ("dam-break multi h_w/dx=120", "dam-break", {"dx": H_W / 120}),
+           ("dam-break multi-riemann h_w/dx=120", "dam-break", {"dx": H_W / 120, **RIEMANN}),
            ("dam-break single h_w/dx=120", "dam-break-single", {"dx": H_W / 120}),
            ("sinking box multi l/50", "sinking-box", {"dx": 1.0 / 50}),
            ("single-phase Wendland C2 h=1.4dx verlet ~80k", "dam-break-single",

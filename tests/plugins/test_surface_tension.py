@@ -36,7 +36,7 @@ def test_compiled_surface_tension_equals_numpy_reference():
 
 def test_curvature_of_a_circle_is_one_over_its_radius():
     """The curvature weighted by |n| (what the force integrates across the interface, so what sets the Laplace
-    jump) reads 1/R within 10% at R/dx = 20 on the lattice circle."""
+    jump) reads 1/R within 5% at R/dx = 20 on the lattice circle (1.019 measured)."""
     s = _drop(dx=droplet.R / 20)
     p = s.particles
     n = np.hypot(p.extra_field("csf01_nx"), p.extra_field("csf01_nz"))
@@ -45,7 +45,7 @@ def test_curvature_of_a_circle_is_one_over_its_radius():
     k = (p.extra_field("csf01_kappa") * w).sum() / w.sum()
     r_eff = np.sqrt((fl & (p.phase == 0)).sum() * s.dx ** 2 / np.pi)
     print(f"|n|-weighted kappa R = {k * r_eff:.4f}")
-    assert abs(k * r_eff - 1.0) < 0.1
+    assert abs(k * r_eff - 1.0) < 0.05
 
 
 def test_a_flat_interface_has_no_curvature():
@@ -68,7 +68,8 @@ def test_the_same_phase_twice_is_refused():
 
 
 def test_coarse_static_droplet_holds_its_laplace_jump(tmp_path):
-    """R/dx = 10 to t = 0.4 s (about 3 capillary times): the inner-minus-outer pressure within 15% of sigma/R."""
+    """R/dx = 10 to t = 0.4 s (about 3 capillary times): the inner-minus-outer pressure within 10% of sigma/R
+    (2.9% measured)."""
     m = droplet.validate([10], ["static"], out=tmp_path, progress=False, overrides={"end_time": 0.4})[0]
     print(m)
-    assert m["laplace_err"] < 0.15
+    assert m["laplace_err"] < 0.10
