@@ -10,20 +10,20 @@ light phase under tension, and light particles entering gaps of the heavy phase)
 The shift is |delta x_i| ~ alpha h (1 - completeness of i's stencil): near a wall the stencil is completed by
 the wall particles, so a light particle is not pulled into the wall. The velocity is left alone (a correction of
 the transport, not of the momentum).
-The sum is taken in the rates pass (a term that writes i's two extra fields and adds nothing to the rates; the
-particle pass ``transport-clear`` zeroes them before each evaluation), so the correction costs no neighbour loop
-of its own; after the step, ``transport-shift`` moves the particles by the last evaluation's sums (taken at
-that evaluation's positions).
+Two step passes: ``transport-sums`` (the pair sums at the positions after the step; the shift kept in two extra
+fields) and ``transport-shift``. (Taking the sums inside the rates pass instead, as a term writing i's extra
+fields, made that pass 9 times slower: 102 against 11 ms per evaluation, sinking box l/25, 1 thread; the store in
+the inner loop of every pair defeats the compiled loop.)
 """
 
 from pydantic import Field
 
 from sphkit.interfaces import Term
 from sphkit.jit import jit
-from sphkit.particles import FLUID
-from sphkit.passes import RATES, Contribution, PassSpec
+from sphkit.particles import BODY, FLUID, WALL
+from sphkit.passes import Contribution, PassSpec
 
-FIELDS = ("transport_sum_x", "transport_sum_z")  #: sum_j V_j grad_i W_ij of the last rate evaluation
+FIELDS = ("transport_dx", "transport_dz")  #: the shift of the last step
 
 
 class TransportCorrectionZhang2021(Term):
@@ -53,30 +53,29 @@ class TransportCorrectionZhang2021(Term):
         k_dx, k_dz = (ctx.field_index(n) for n in FIELDS)
         scale = -2.0 * float(self.alpha) * ctx.h * ctx.h
         every = int(self.every)
-        clear = PassSpec("transport-clear", "particle", targets=(FLUID,), order=24.5, timer="rates")
+        sums = PassSpec("transport-sums", "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY), order=60.0,
+                        symmetric=True, when="step", every=every, timer="filter")
         shift = PassSpec("transport-shift", "particle", targets=(FLUID,), order=61.0, when="step", every=every,
                          timer="filter")
 
         @jit
-        def zero(i, d):
-            d.extra[i, k_dx] = 0.0
-            d.extra[i, k_dz] = 0.0
+        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
+            if not (mask >> d.phase[i]) & 1:
+                return 0.0, 0.0, 0.0
+            v = d.mass[j] / d.rho[j]
+            return v * gwx, v * gwz, 0.0
 
         @jit
-        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
-            if (mask >> d.phase[i]) & 1:
-                v = d.mass[j] / d.rho[j]
-                d.extra[i, k_dx] += v * gwx
-                d.extra[i, k_dz] += v * gwz
-            return 0.0, 0.0, 0.0
+        def store(i, s0, s1, s2, d):
+            d.extra[i, k_dx] = scale * s0
+            d.extra[i, k_dz] = scale * s1
 
         @jit
         def move(i, d):
-            d.pos[i, 0] += scale * d.extra[i, k_dx]
-            d.pos[i, 1] += scale * d.extra[i, k_dz]
+            d.pos[i, 0] += d.extra[i, k_dx]
+            d.pos[i, 1] += d.extra[i, k_dz]
 
-        return [Contribution(clear, particle=zero, label=self.name, writes=FIELDS),
-                Contribution(RATES, pair=pair, pure=False, label=self.name, reads=("mass", "rho", "phase"),
+        return [Contribution(sums, pair=pair, finalize=store, label=self.name, reads=("pos", "mass", "rho", "phase"),
                              writes=FIELDS),
                 Contribution(shift, particle=move, label=self.name, reads=FIELDS, writes=("pos",))]
 

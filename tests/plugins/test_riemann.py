@@ -100,12 +100,6 @@ def test_transport_correction_equals_numpy_reference_and_leaves_a_lattice_alone(
     ref = t.shift_np(p.pos, p.rho, p.mass, p.phase, p.kind, lambda r2: k.grad_factor_np(r2, s.h), s.h, [0, 1])
     s.after_step(s.pipeline.step_passes(0))
     np.testing.assert_allclose(p.pos - before, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
-    # the sums ride in the rates pass: the rates are those of the scheme without the correction (to rounding)
-    base = _perturbed({})
-    s = _perturbed({"scheme.terms": [{"name": "transport-correction", "phases": [0, 1]}]})
-    np.testing.assert_allclose(s.particles.acc, base.particles.acc, rtol=0, atol=1e-12 * np.abs(base.particles.acc).max())
-    np.testing.assert_allclose(s.particles.drho, base.particles.drho, rtol=0,
-                               atol=1e-12 * np.abs(base.particles.drho).max())
     # an unperturbed interior lattice: no shift (away from the water's edge)
     s2 = load_scene("dam-break", {"dx": 0.06, **RIEMANN}).build()
     q = s2.particles
