@@ -453,7 +453,8 @@ class Scene(_Model):
         out = []
         d, dx = self.domain, self.dx
         for name, lo, hi in [("domain", d.min, d.max)] + [(f"blocks[{k}]", b.min, b.max)
-                                                          for k, b in enumerate(self.blocks) if not b.fill]:
+                                                          for k, b in enumerate(self.blocks)
+                                                          if not b.fill and b.shape == "rectangle"]:
             for axis, a, b0 in ((0, lo[0], hi[0]), (1, lo[1], hi[1])):
                 for v in (a, b0):
                     n = (v - d.min[axis]) / dx

@@ -5,12 +5,14 @@ Static (``static``): a circle of radius R of phase ``drop`` in phase ``outer``, 
 the pressure jump is the mean pressure of drop particles within R/2 of the centre minus that of outer particles
 farther than 1.5 R from it and 3 h from every wall, averaged over the last fifth of the run; ``laplace_err`` =
 |jump / (sigma / R_eff) - 1|, with R_eff = sqrt(N_drop dx^2 / pi) the radius of the drop's particle area. The
-spurious velocity is the largest |v| of the last state in units of sigma / mu.
+spurious velocity is the largest |v| of the last state in units of sigma / mu. The oscillating drop's
+``laplace_err`` is that of its mean jump over the second half of its run.
 
 Oscillating (``oscillating``): the drop starts as an ellipse of semi-axes R (1 + eps) and R / (1 + eps) (equal
 area to first order) at rest, and oscillates in mode 2. Its period is measured from the zero crossings of the
 second moment I_xx - I_zz of the drop's particles (after subtracting its mean); Lamb (1932, section 275) gives in
-2-D omega^2 = n (n^2 - 1) sigma / ((rho_drop + rho_outer) R^3), n = 2.
+2-D omega^2 = n (n^2 - 1) sigma / ((rho_drop + rho_outer) R^3), n = 2, with R = R_eff (unbounded outer fluid;
+the box's walls at 2 R from the drop add inertia).
 """
 
 from __future__ import annotations
@@ -37,12 +39,14 @@ def scene_for(variant, resolution, out, overrides=None):
 
     dx = R / resolution
     over = {"dx": dx, "output.dir": str(out), "output.checkpoint_minutes": 10.0}
-    if variant == "oscillating":
-        a, b = R * (1 + EPS), R / (1 + EPS)
-        over.update({"blocks.0.min": [CENTRE[0] - a, CENTRE[1] - b], "blocks.0.max": [CENTRE[0] + a, CENTRE[1] + b],
-                     "end_time": OSC_END, "scheme.viscosity.nu": OSC_NU, "output.every": 0.05})
-    elif variant != "static":
+    box = (overrides or {}).get("domain.max")  # a larger box (--set domain.max=[1.5,1.5]): the drop stays centred
+    c = (0.5 * float(box[0]), 0.5 * float(box[1])) if box is not None else CENTRE
+    a, b = (R * (1 + EPS), R / (1 + EPS)) if variant == "oscillating" else (R, R)
+    over.update({"blocks.0.min": [c[0] - a, c[1] - b], "blocks.0.max": [c[0] + a, c[1] + b]})
+    if variant not in VARIANTS:
         raise ValueError(f"droplet variant {variant!r}: allowed {', '.join(VARIANTS)}")
+    if variant == "oscillating":
+        over.update({"end_time": OSC_END, "scheme.viscosity.nu": OSC_NU, "output.every": 0.05})
     over.update(overrides or {})
     return load_scene("droplet", over)
 
@@ -155,17 +159,18 @@ def metrics(variant, out: Path, scene):
     n_drop = json.loads((out / "drop_info.json").read_text())["drop_particles"]
     m = {"variant": variant, "particles": stats["particles"], "steps": stats["steps"], "wall_s": stats["wall_s"],
          "particle_steps_per_s": stats["particle_steps_per_s"]}
+    r_eff = math.sqrt(n_drop * scene.dx ** 2 / math.pi)
+    # the static drop: the last fifth of the run; the oscillating one: its second half (the jump swings about
+    # sigma / R as the drop oscillates)
+    last = d[:, 0] >= (0.8 if variant == "static" else 0.5) * d[-1, 0]
+    jump = float(np.nanmean(d[last, 1]))
+    m.update(r_eff=r_eff, jump=jump, laplace=sigma / r_eff, laplace_err=abs(jump / (sigma / r_eff) - 1.0))
     if variant == "static":
-        r_eff = math.sqrt(n_drop * scene.dx ** 2 / math.pi)
-        last = d[:, 0] >= 0.8 * d[-1, 0]
-        jump = float(np.nanmean(d[last, 1]))
-        m.update(r_eff=r_eff, jump=jump, laplace=sigma / r_eff, laplace_err=abs(jump / (sigma / r_eff) - 1.0),
-                 spurious_v=float(d[-1, 3] * rho_in * nu / sigma))
+        m.update(spurious_v=float(d[-1, 3] * rho_in * nu / sigma))
     else:
         period = period_from_moment(d[:, 0], d[:, 2])
-        lamb = lamb_period(sigma, rho_in, rho_out, R)
-        m.update(period=period, lamb_period=lamb, period_err=abs(period / lamb - 1.0),
-                 laplace_err=float("nan"))
+        lamb = lamb_period(sigma, rho_in, rho_out, r_eff)
+        m.update(period=period, lamb_period=lamb, period_err=abs(period / lamb - 1.0))
     return m
 
 
