@@ -146,7 +146,8 @@ def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None)
         print(f"-- {label}", flush=True)
         # the same particle-steps budget for every case, at least 10 steps
         n_case = steps if quick else max(10, min(steps, int(2e7 / _particles(name, over))))
-        row = run_case(label, name, over, n_case, warmup, handfused="multi" in label and "scaling" not in label)
+        row = run_case(label, name, over, n_case, warmup, handfused="multi" in label and "scaling" not in label
+                       and "riemann" not in label)
         rows.append(row)
         print(f"   {row['particles']:>8d} particles  {row['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  "
               f"{row['pair_interactions_per_s'] / 1e6:7.1f} M pairs/s  {row['neighbours_per_particle']:.1f} nb  "

@@ -153,7 +153,7 @@ def collect(paths, metric: str) -> list[dict]:
                 continue
             for r in json.loads(f.read_text()):
                 if name == "metrics.json":
-                    if "variant" not in r:
+                    if "variant" not in r or "particles" not in r:
                         continue  # a run listed as not run
                     r = {**r, "id": f"{r['variant']} {r['resolution']}", "status": "stable" if not r.get("error")
                          else "failed", "particle_steps": r["particles"] * r["steps"],
