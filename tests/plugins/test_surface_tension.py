@@ -36,8 +36,9 @@ def test_compiled_surface_tension_equals_numpy_reference():
 
 def test_curvature_of_a_circle_is_one_over_its_radius():
     """The curvature weighted by |n| (what the force integrates across the interface, so what sets the Laplace
-    jump) reads 1/R within 5% at R/dx = 20 on the lattice circle (1.019 measured)."""
-    s = _drop(dx=droplet.R / 20)
+    jump) reads 1/R within 5% on the lattice circle at R/dx = 10 (the dx of the other tests here: one compiled
+    scheme for all; 1.032 measured)."""
+    s = _drop(dx=droplet.R / 10)
     p = s.particles
     n = np.hypot(p.extra_field("csf01_nx"), p.extra_field("csf01_nz"))
     fl = p.kind == FLUID
