@@ -225,6 +225,15 @@ def _names(values):
 
 
 def cmd_validate(args) -> int:
+    from pydantic import ValidationError
+
+    try:
+        return _validate(args)
+    except ValidationError as e:
+        raise UsageError(_format_validation(e)) from None
+
+
+def _validate(args) -> int:
     if args.case == "sinking-box":
         from .validation import sinking_box
 

@@ -76,6 +76,8 @@ CASES = [
     ("dx-needs-too-much-memory", lambda t: ["run", _scene(t), "--set", "dx=2e-6"], "memory"),
     ("resume-not-a-run-directory", lambda t: ["run", "--resume", t], "no scene.json"),
     ("resume-with-set", lambda t: ["run", "--resume", t, "--set", "dx=0.1"], "--set"),
+    ("validate-set-wrong-type", lambda t: ["validate", "droplet", "--set", "checks.density=[1]", "--dry-run",
+                                           "--out", t / "v"], "checks.density"),
     ("unknown-kernel-did-you-mean", lambda t: ["run", "quickstart", "--set", "scheme.kernel=gausian", "--dry-run"],
      "renormalized-gaussian"),
 ]
