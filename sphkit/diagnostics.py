@@ -217,20 +217,27 @@ class GaugeObserver(_Sampled):
         self._write(run.out / "gauges.csv", ["t"] + [g[0] for g in self.gauges])
 
 
-class FrontObserver(_Sampled):
-    """The front of the heaviest phase along +x and its highest point (the scene's ``output.front``);
-    writes ``front.csv`` (t, x_front, z_max)."""
-
-    name = "front"
+class _PhaseSampled(_Sampled):
+    """A sampled observer of the fluid particles of one phase."""
 
     def __init__(self, phase: int, every: float | None = None):
         super().__init__(every)
         self.phase = int(phase)
 
+    def selected(self, run):
+        p = run.solver.particles
+        return (p.kind == FLUID) & (p.phase == self.phase)
+
+
+class FrontObserver(_PhaseSampled):
+    """The front of the heaviest phase along +x and its highest point (the scene's ``output.front``);
+    writes ``front.csv`` (t, x_front, z_max)."""
+
+    name = "front"
+
     def sample(self, run):
         p, dx = run.solver.particles, run.solver.dx
-        m = (p.kind == FLUID) & (p.phase == self.phase)
-        pos = p.pos[m]
+        pos = p.pos[self.selected(run)]
         return [run.solver.time, front_position(pos, dx), float(pos[:, 1].max() + 0.5 * dx) if len(pos) else np.nan]
 
     def write(self, run):
@@ -259,19 +266,15 @@ def air_pockets(pos, volume, dx, link=1.5, min_particles=3):
     return np.sort(np.array(rest, float))[::-1]
 
 
-class AirPocketObserver(_Sampled):
+class AirPocketObserver(_PhaseSampled):
     """Trapped pockets of the light phase ``phase`` (:func:`air_pockets`) every ``every`` simulated seconds;
     writes ``pockets.csv`` (t, number of pockets, the largest's area, all pockets' area [m^2 per unit length])."""
 
     name = "pockets"
 
-    def __init__(self, phase: int, every: float | None = None):
-        super().__init__(every)
-        self.phase = int(phase)
-
     def sample(self, run):
         p, dx = run.solver.particles, run.solver.dx
-        m = (p.kind == FLUID) & (p.phase == self.phase)
+        m = self.selected(run)
         a = air_pockets(p.pos[m], p.mass[m] / p.rho[m], dx)
         return [run.solver.time, len(a), float(a[0]) if len(a) else 0.0, float(a.sum())]
 

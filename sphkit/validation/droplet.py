@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import Observer
+from ..diagnostics import _Sampled
 
 R = 0.25
 CENTRE = (0.5, 0.5)
@@ -62,31 +62,15 @@ def _sigma(scene):
     return float(t[0]["sigma"])
 
 
-class _DropRecord(Observer):
-    """``drop.csv``: t, the pressure jump (inner drop minus outer fluid), I_xx - I_zz of the drop, max |v|."""
+class _DropRecord(_Sampled):
+    """``drop.csv``: t, the pressure jump (inner drop minus outer fluid), I_xx - I_zz of the drop, max |v|;
+    ``drop_info.json``: the drop's particle count and dx."""
 
     name = "droplet"
-
-    def __init__(self, every):
-        self.every, self.rows = every, []
-
-    def resume(self, run, state):
-        self.rows = [list(r) for r in state.get("rows", [])]
-
-    def state(self):
-        return {"rows": self.rows}
-
-    def start(self, run):
-        self.rows.append(self.sample(run))
 
     def _info(self, run):
         p = run.solver.particles
         return {"drop_particles": int(((p.kind == 0) & (p.phase == 0)).sum()), "dx": run.solver.dx}
-
-    def after_step(self, run):
-        s = run.solver
-        if s.step_count % max(1, int(round(self.every / s.dt))) == 0:
-            self.rows.append(self.sample(run))
 
     def sample(self, run):
         s = run.solver
@@ -110,8 +94,7 @@ class _DropRecord(Observer):
     def write(self, run):
         from ..output import atomic_write_text
 
-        lines = ["t,jump,ixx_minus_izz,vmax"] + [",".join(f"{v:.8g}" for v in r) for r in self.rows]
-        atomic_write_text(run.out / "drop.csv", "\n".join(lines) + "\n")
+        self._write(run.out / "drop.csv", ["t", "jump", "ixx_minus_izz", "vmax"])
         atomic_write_text(run.out / "drop_info.json", json.dumps(self._info(run)))
 
 
@@ -155,7 +138,7 @@ def metrics(variant, out: Path, scene):
     stats = json.loads((out / "stats.json").read_text())
     sigma = _sigma(scene)
     nu = float(scene.scheme.viscosity["nu"])
-    rho_in = rho_out = 1.0
+    rho_in, rho_out = (float(scene.phases[n].eos["rho0"]) for n in ("drop", "outer"))
     n_drop = json.loads((out / "drop_info.json").read_text())["drop_particles"]
     m = {"variant": variant, "particles": stats["particles"], "steps": stats["steps"], "wall_s": stats["wall_s"],
          "particle_steps_per_s": stats["particle_steps_per_s"]}
