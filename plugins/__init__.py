@@ -8,6 +8,7 @@ from sphkit.hookspecs import hookimpl
 def sphkit_register(registry):
     from . import (
         body_force_gravity as bg,
+        body_hull_2d as bh,
         body_rigid_2d as br,
         boundary_dummy_adami2012 as bda,
         boundary_dynamic_crespo2007 as bdc,
@@ -57,6 +58,7 @@ def sphkit_register(registry):
     registry.add_initial_pressure(ih.Hydrostatic)
     registry.add_initial_pressure(idb.DamBreakGreco)
     registry.add_body(br.RigidBody2D)
+    registry.add_body(bh.HullSection2D)
     registry.add_term(bg.Gravity)
     registry.add_term(bg.NoBodyForce)
     registry.add_term(ddm.DensityDiffusionMolteni2009)

@@ -47,6 +47,25 @@ def _polygon_inside(pts, poly):
     return Path(poly).contains_points(pts)
 
 
+def shell_particles(poly, dx, layers):
+    """Lattice points (spacing dx, from the outline's lower-left corner) inside ``poly`` and less than
+    ``layers`` dx from its outline: a shell ``layers`` particles thick."""
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    nx = int(np.ceil((hi[0] - lo[0]) / dx)) + 1
+    nz = int(np.ceil((hi[1] - lo[1]) / dx)) + 1
+    X, Z = np.meshgrid(lo[0] + dx * (np.arange(nx) + 0.5), lo[1] + dx * (np.arange(nz) + 0.5))
+    pts = np.column_stack([X.ravel(), Z.ravel()])
+    return pts[_polygon_inside(pts, poly) & (_distance_to_outline(pts, poly) < layers * dx)]
+
+
+def in_rectangles(pts, rects):
+    """True for points inside any of the rectangles ((xmin, zmin), (xmax, zmax)), edges included."""
+    cut = np.zeros(len(pts), bool)
+    for (a, b) in rects:
+        cut |= (pts[:, 0] >= a[0]) & (pts[:, 0] <= b[0]) & (pts[:, 1] >= a[1]) & (pts[:, 1] <= b[1])
+    return cut
+
+
 def _distance_to_outline(pts, poly):
     d = np.full(len(pts), np.inf)
     for a, b in zip(poly, np.roll(poly, -1, axis=0)):
@@ -56,19 +75,10 @@ def _distance_to_outline(pts, poly):
     return d
 
 
-class RigidBody2D(Body):
-    """A rigid body: a rectangle or a polygon, free (or fixed), with openings cut from it."""
+class RigidMotion2D(Body):
+    """The rigid motion in the plane (x, z, theta) of a body of dummy particles; a subclass gives the
+    outline (:meth:`outline`, :meth:`make_particles`, :meth:`contains`). Not registered itself."""
 
-    name = "rigid-2d"
-    reference = "Cao et al. section 2.2, Eqs 14-18 (corrected, docs/methods.md)"
-    shape: Literal["rectangle", "polygon"] = Field("rectangle", description="outline: a rectangle or a polygon")
-    center: Vec2 = Field((0.0, 0.0), description="rectangle centre [m]")
-    width: float = Field(1.0, gt=0, description="rectangle width [m]")
-    height: float = Field(0.5, gt=0, description="rectangle height [m]")
-    vertices: list[Vec2] | None = Field(None, description="polygon vertices, counter-clockwise [m]")
-    openings: list[tuple[Vec2, Vec2]] = Field(default_factory=list, description="rectangles (min, max) whose "
-                                                                                   "particles are removed [m]")
-    solid: bool = Field(True, description="a solid body (no fluid inside) or a shell whose inside is fluid domain")
     mass: float = Field(1.0, gt=0, description="mass per unit length [kg/m]")
     inertia: float = Field(0.083, gt=0, description="moment of inertia about G per unit length [kg m^2/m]")
     cog: Vec2 | None = Field(None, description="centre of gravity G [m] (default: the shape's centre)")
@@ -79,42 +89,36 @@ class RigidBody2D(Body):
     _X = PrivateAttr()
     _state = PrivateAttr()
 
-    @model_validator(mode="after")
-    def _check(self):
-        if self.shape == "polygon" and (not self.vertices or len(self.vertices) < 3):
-            raise ValueError("a polygon body needs at least 3 vertices")
-        return self
-
-    def outline(self) -> np.ndarray:
-        if self.shape == "polygon":
-            return np.asarray(self.vertices, float)
-        cx, cz = self.center
-        w, h = self.width / 2, self.height / 2
-        return np.array([[cx - w, cz - h], [cx + w, cz - h], [cx + w, cz + h], [cx - w, cz + h]])
-
     def g_point(self):
         if self.cog is not None:
             return np.asarray(self.cog, float)
         return self.outline().mean(axis=0)
 
-    def contains(self, pts):
-        if not self.solid:
-            return np.zeros(len(pts), bool)
-        return _polygon_inside(pts, self.outline())
+    def to_initial_frame(self, pts):
+        """Points of the plane now, expressed where they were in the body's pose at t = 0 (the inverse rigid
+        motion): the frame in which the outline, the interior and the openings are given."""
+        s = self._state
+        G0 = s["X0"]
+        th = s["th"][0, 0]
+        c, sn = np.cos(th), np.sin(th)
+        r = np.asarray(pts, float) - s["X"][0]
+        return np.column_stack([c * r[:, 0] + sn * r[:, 1], -sn * r[:, 0] + c * r[:, 1]]) + G0
 
-    def make_particles(self, dx, layers):
-        poly = self.outline()
-        lo, hi = poly.min(axis=0), poly.max(axis=0)
-        nx = int(np.ceil((hi[0] - lo[0]) / dx)) + 1
-        nz = int(np.ceil((hi[1] - lo[1]) / dx)) + 1
-        X, Z = np.meshgrid(lo[0] + dx * (np.arange(nx) + 0.5), lo[1] + dx * (np.arange(nz) + 0.5))
-        pts = np.column_stack([X.ravel(), Z.ravel()])
-        keep = _polygon_inside(pts, poly) & (_distance_to_outline(pts, poly) < layers * dx)
-        pts = pts[keep]
-        for (a, b) in self.openings:
-            cut = (pts[:, 0] >= a[0]) & (pts[:, 0] <= b[0]) & (pts[:, 1] >= a[1]) & (pts[:, 1] <= b[1])
-            pts = pts[~cut]
-        return pts
+    def from_initial_frame(self, pts):
+        """The inverse of :meth:`to_initial_frame`: where points given in the pose at t = 0 are now."""
+        s = self._state
+        th = s["th"][0, 0]
+        c, sn = np.cos(th), np.sin(th)
+        r = np.asarray(pts, float) - s["X0"]
+        return np.column_stack([c * r[:, 0] - sn * r[:, 1], sn * r[:, 0] + c * r[:, 1]]) + s["X"][0]
+
+    def rotate(self, vecs):
+        """Directions given in the pose at t = 0 (rows), turned with the body to now."""
+        th = self._state["th"][0, 0]
+        c, sn = np.cos(th), np.sin(th)
+        v = np.asarray(vecs, float).reshape(-1, 2)
+        return np.column_stack([c * v[:, 0] - sn * v[:, 1], sn * v[:, 0] + c * v[:, 1]])
+
 
     # ---- state ---------------------------------------------------------
     def make(self, ctx):
@@ -130,6 +134,7 @@ class RigidBody2D(Body):
             "mask": np.array([0 if self.fixed else 1], np.uint8),
         }
         # body-frame offsets of the particles, ordered by particle id (stable through re-sorting)
+        st["X0"] = G.copy()
         st["r0"] = positions - G
         st["first_id"] = int(first_id)
         self._state = st
@@ -172,6 +177,40 @@ class RigidBody2D(Body):
             s[k][...] = np.asarray(state[k])
         s["F"] = np.asarray(state["F"], float)
         s["T"] = float(state["T"])
+
+
+class RigidBody2D(RigidMotion2D):
+    """A rigid body: a rectangle or a polygon, free (or fixed), with openings cut from it."""
+
+    name = "rigid-2d"
+    reference = "Cao et al. section 2.2, Eqs 14-18 (corrected, docs/methods.md)"
+    shape: Literal["rectangle", "polygon"] = Field("rectangle", description="outline: a rectangle or a polygon")
+    center: Vec2 = Field((0.0, 0.0), description="rectangle centre [m]")
+    width: float = Field(1.0, gt=0, description="rectangle width [m]")
+    height: float = Field(0.5, gt=0, description="rectangle height [m]")
+    vertices: list[Vec2] | None = Field(None, description="polygon vertices, counter-clockwise [m]")
+    openings: list[tuple[Vec2, Vec2]] = Field(default_factory=list, description="rectangles (min, max) whose "
+                                                                                   "particles are removed [m]")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.shape == "polygon" and (not self.vertices or len(self.vertices) < 3):
+            raise ValueError("a polygon body needs at least 3 vertices")
+        return self
+
+    def outline(self) -> np.ndarray:
+        if self.shape == "polygon":
+            return np.asarray(self.vertices, float)
+        cx, cz = self.center
+        w, h = self.width / 2, self.height / 2
+        return np.array([[cx - w, cz - h], [cx + w, cz - h], [cx + w, cz + h], [cx - w, cz + h]])
+
+    def contains(self, pts, dx=0.0):
+        return _polygon_inside(pts, self.outline())
+
+    def make_particles(self, dx, layers):
+        pts = shell_particles(self.outline(), dx, layers)
+        return pts[~in_rectangles(pts, self.openings)]
 
 
 _cache = {}

@@ -19,7 +19,10 @@ hydrostatic-consistent at a free surface (docs/methods.md, "Riemann-SPH").
 
 Walls (``wall_state = "mirror"``, Zhang et al. 2017 section 3.3 in its two-phase use by Rezavand et al.): a wall
 or body particle is the mirror of the fluid particle i across it: i's own phase, pressure
-P_w = P_i + rho_i max((a_w - g) . (x_i - x_w), 0), density from i's phase's EOS at P_w, velocity 2 v_w - v_i,
+P_w = P_i + rho_i max((a_w - g) . (x_i - x_w), 0) (``wall_head = "clipped"``, as Zhang et al. and SPHinXsys: no
+suction from a wall above the fluid; ``"full"``: the head both ways, P_w = P_i + rho_i (a_w - g) . (x_i - x_w), for
+a body that floats: clipped, the bottom of a floating hull feels the pressure of the fluid particle below it, not
+that of its face, too much lift by rho g dx/2 and more), density from i's phase's EOS at P_w, velocity 2 v_w - v_i,
 volume m_w / rho_w of the wall particle. Each phase thus sees a wall state of its own EOS (no water density next
 to air), and no walls pass is needed (boundary ``mirror``). The continuity term takes U* along n_ij (the mean of
 U_L and the mirrored U_R: Eq. 8 with the mirrored velocity). P* is solved along the wall normal m_i, as Zhang et
@@ -75,6 +78,9 @@ class RiemannRezavand2020(Formulation):
                                                 "c_bar, 1) [-] (Zhang et al. 2017: 3; 0: no dissipation)")
     pressure_jump: bool = Field(False, description="U* carries (P_L - P_R)/(Z_L + Z_R), the full Riemann solution; "
                                                    "false (default): the impedance-weighted mean of U_L and U_R")
+    wall_head: Literal["clipped", "full"] = Field("clipped", description="the mirrored wall's hydrostatic head: "
+                                                  "clipped at 0 (Zhang et al. 2017; no suction from a wall above the "
+                                                  "fluid) or full (floating bodies)")
     wall_state: Literal["mirror", "boundary"] = Field(
         "mirror", description="the right state of a wall/body neighbour: 'mirror' (fluid particle i mirrored, its "
                               "own phase; no walls pass) or 'boundary' (the boundary model's wall pressure/density)")
@@ -114,6 +120,7 @@ class RiemannRezavand2020(Formulation):
         gx, gz = ctx.gravity
         c_wall = float(ctx.c_ref)
         mirror = self.wall_state == "mirror"
+        full_head = self.wall_head == "full"
         if mirror:
             kmx, kmz, kgx, kgz = (ctx.field_index(n) for n in FIELDS)
         else:
@@ -154,7 +161,7 @@ class RiemannRezavand2020(Formulation):
             else:
                 e = d.extra
                 head = (d.bacc[j, 0] - gx) * rx + (d.bacc[j, 1] - gz) * rz  # (a_w - g) . (x_i - x_w)
-                p_j = p_i + rho_i * head if head > 0.0 else p_i
+                p_j = p_i + rho_i * head if (head > 0.0 or full_head) else p_i
                 rho_j = density_of(d.phase[i], p_j)
                 ustar, _ = riemann_mean(rho_i, p_i, c_i, u_l, rho_j, p_j, c_i, 2.0 * u_j - u_l)
                 mx = e[i, kmx]
@@ -200,7 +207,7 @@ class RiemannRezavand2020(Formulation):
         ngw = (n * gw).sum(-1)
         if self.wall_state == "mirror":
             head = ((bacc[None, :, :] - np.asarray(gravity)) * r).sum(-1)
-            p_w = p_i + rho_i * np.maximum(head, 0.0)
+            p_w = p_i + rho_i * (head if self.wall_head == "full" else np.maximum(head, 0.0))
             rho_w = np.empty_like(p_w)
             for k, e in enumerate(phases):
                 rho_w[phase == k] = e.density_np(p_w[phase == k])

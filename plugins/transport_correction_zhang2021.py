@@ -7,6 +7,13 @@ After every step, each fluid particle i of a corrected phase moves by
     delta x_i = -2 alpha h^2 sum_j V_j grad_i W_ij        (every neighbour: both phases, walls and bodies)
 which vanishes on a uniform lattice and pushes a particle out of a cluster (the tensile instability of a
 light phase under tension, and light particles entering gaps of the heavy phase). alpha = 0.2 as Zhang et al.
+At a free surface (a phase with nothing beyond it: the top of an open air layer, the sea without air) the
+truncated sum points out of the fluid and would push the surface particles off it: a particle whose divergence
+of position, div r = -sum_j V_j r_ij . grad_i W_ij (2 inside a 2D fluid), is below ``free_surface`` is not moved.
+div r < 1.5 flags the surface particles themselves (Lind et al. 2012, J. Comput. Phys. 231, 1499; SPHinXsys's
+surface indicator, which also leaves the surface particles' neighbours alone); the default 1.9 leaves the top two
+rows alone in one pass (their div r 1.2 and 1.7 for the renormalised Gaussian at h = 1.33 dx, the third row's
+1.97; at a wall that stands above the surface, 1.5 and 1.8), which a threshold of 1.5 would push up the wall.
 The shift is |delta x_i| ~ alpha h (1 - completeness of i's stencil): near a wall the stencil is completed by
 the wall particles, so a light particle is not pulled into the wall. The velocity is left alone (a correction of
 the transport, not of the momentum).
@@ -37,6 +44,8 @@ class TransportCorrectionZhang2021(Term):
     phases: list[int] | None = Field(None, description="phase indices corrected; default: every phase lighter "
                                                        "than the heaviest")
     every: int = Field(1, ge=1, description="after every this many steps")
+    free_surface: float = Field(1.9, ge=0.0, le=2.0, description="a particle whose div r is below this is at a "
+                                "free surface and is not moved (the top two rows in 2D; 0: move every one)")
 
     def extra_fields(self):
         return FIELDS
@@ -53,6 +62,7 @@ class TransportCorrectionZhang2021(Term):
         k_dx, k_dz = (ctx.field_index(n) for n in FIELDS)
         scale = -2.0 * float(self.alpha) * ctx.h * ctx.h
         every = int(self.every)
+        surface = float(self.free_surface)
         sums = PassSpec("transport-sums", "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY), order=60.0,
                         symmetric=True, when="step", every=every, timer="filter")
         shift = PassSpec("transport-shift", "particle", targets=(FLUID,), order=61.0, when="step", every=every,
@@ -63,12 +73,16 @@ class TransportCorrectionZhang2021(Term):
             if not (mask >> d.phase[i]) & 1:
                 return 0.0, 0.0, 0.0
             v = d.mass[j] / d.rho[j]
-            return v * gwx, v * gwz, 0.0
+            return v * gwx, v * gwz, -v * (rx * gwx + rz * gwz)  # the last: i's div r
 
         @jit
         def store(i, s0, s1, s2, d):
-            d.extra[i, k_dx] = scale * s0
-            d.extra[i, k_dz] = scale * s1
+            if s2 < surface:  # on a free surface: left where it is
+                d.extra[i, k_dx] = 0.0
+                d.extra[i, k_dz] = 0.0
+            else:
+                d.extra[i, k_dx] = scale * s0
+                d.extra[i, k_dz] = scale * s1
 
         @jit
         def move(i, d):
@@ -87,4 +101,8 @@ class TransportCorrectionZhang2021(Term):
         r2 = (r ** 2).sum(-1)
         ok = (r2 > 0) & (kind[:, None] == FLUID) & np.isin(phase, phases)[:, None]
         gw = np.where(ok, grad_np(np.where(r2 > 0, r2, 1.0)), 0.0)[..., None] * r
-        return -2.0 * self.alpha * h * h * ((mass / rho)[None, :, None] * gw).sum(1)
+        vol = (mass / rho)[None, :]
+        div_r = -(vol * (r * gw).sum(-1)).sum(1)
+        shift = -2.0 * self.alpha * h * h * (vol[..., None] * gw).sum(1)
+        shift[div_r < self.free_surface] = 0.0
+        return shift

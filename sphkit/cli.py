@@ -247,6 +247,25 @@ def _validate(args) -> int:
                              dry_run=args.dry_run, max_cost=args.max_cost, overrides=_parse_set(args.set),
                              workers=args.workers, scheduler=args.scheduler)
         return 0
+    if args.case == "cabin":
+        from .validation import cabin
+
+        variants = _names(args.variants) or ["riemann"]
+        bad = [v for v in variants if v not in cabin.VARIANTS]
+        if bad:
+            raise UsageError(f"--variants: unknown {bad}; allowed: {', '.join(cabin.VARIANTS)}")
+        cases = _names(args.cases) or ["1", "2"]
+        bad = [c for c in cases if c not in cabin.CASES]
+        if bad:
+            raise UsageError(f"--cases: unknown {bad}; allowed: {', '.join(cabin.CASES)}")
+        if args.resolution:
+            raise UsageError("--resolution: the cabin takes --dx (particle spacing in m), e.g. --dx 0.4 0.2")
+        cabin.validate(args.dx or [0.4], cases, variants, end=args.end or 15.0, out=args.out or "out/validate-cabin",
+                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost, width=args.width,
+                       air_top=args.air_top, overrides=_parse_set(args.set))
+        return 0
+    if args.dx or args.cases or args.width or args.air_top or args.end:
+        raise UsageError("--dx, --cases, --width, --air-top and --end are options of 'validate cabin'")
     if args.case == "droplet":
         from .validation import droplet
 
@@ -368,14 +387,21 @@ def _main(argv=None) -> int:
     p.add_argument("-v", "--verbose", action="store_true", help="show parameters")
     p.set_defaults(fn=cmd_plugins)
     v = sub.add_parser("validate", help="validation cases against published data")
-    v.add_argument("case", choices=["dam-break", "sinking-box", "droplet"])
+    v.add_argument("case", choices=["dam-break", "sinking-box", "droplet", "cabin"])
     v.add_argument("--resolution", type=int, nargs="+", help="h_w/dx (default 40), l/dx (default 25) or R/dx "
                                                              "(default 20 40)")
     v.add_argument("--variants", nargs="+", help="comma- or space-separated; dam-break: single multi "
                                                  "multi-noshepard (default), multi-mls, single-delta, multi-delta, "
                                                  "multi-riemann, multi-riemann-physical; sinking-box: single multi "
-                                                 "(default), multi-riemann; droplet: static oscillating (default)")
+                                                 "(default), multi-riemann; droplet: static oscillating (default); "
+                                                 "cabin: riemann (default), paper")
     v.add_argument("--tstar", type=float, help="end time in t* (dam break 7, box 2.5)")
+    v.add_argument("--dx", type=float, nargs="+", help="cabin: particle spacings [m] (default 0.4)")
+    v.add_argument("--cases", nargs="+", help="cabin: comma- or space-separated, 1-7 (Table 1), intact, intact-air "
+                                              "(default 1,2)")
+    v.add_argument("--end", type=float, help="cabin: end time [s] (default 15)")
+    v.add_argument("--width", type=float, help="cabin: the domain's width [m], the hull at its centre (scene: 70)")
+    v.add_argument("--air-top", type=float, help="cabin: top of the air layer above the sea [m] (scene: 8)")
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")
     v.add_argument("--dry-run", action="store_true", help="print the cost estimate only")

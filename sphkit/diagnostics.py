@@ -294,3 +294,90 @@ def pocket_history(rows, min_area):
     later = rows[k:, 2]
     later = later[later > 0]
     return float(rows[k, 0]), float(a0), float(later.min() / a0)
+
+
+# --------------------------------------------------------------------------- flooding of a hull's hold
+def trapped_pockets(pos, volume, inside, dx, link=1.5):
+    """Areas (largest first) of the connected regions of one phase's particles (linked closer than ``link`` dx)
+    that lie wholly where ``inside`` is true (a hull's hold): regions cut off from every opening."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(pos)
+    if n == 0:
+        return np.zeros(0)
+    pairs = cKDTree(pos).query_pairs(link * dx, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else \
+        coo_matrix((n, n))
+    k, label = connected_components(g, directed=False)
+    outside = np.bincount(label, weights=(~inside).astype(float), minlength=k)
+    area = np.bincount(label, weights=volume, minlength=k)
+    return np.sort(area[outside == 0])[::-1]
+
+
+def opening_velocity(pos, vel, centre, normal, radius):
+    """The mean velocity along ``normal`` (outward) of the particles within ``radius`` of ``centre``; NaN when
+    none is there."""
+    m = np.hypot(pos[:, 0] - centre[0], pos[:, 1] - centre[1]) < radius
+    if not m.any():
+        return float("nan")
+    return float((vel[m] @ np.asarray(normal, float)).mean())
+
+
+class FloodingObserver(_Sampled):
+    """The flooding of body ``body``'s hold (a body with ``flooding_geometry``, e.g. ``hull-2d``): the area of
+    each phase inside the hold (per unit length, in the body's frame), the mean outward velocity of each phase
+    over a patch at the centre of each opening (a disc of radius ``patch`` dx, positive out of the hold), and
+    the pockets of the light phase cut off from every opening; writes ``flooding.csv``."""
+
+    name = "flooding"
+
+    def __init__(self, body: int, phases: list[str], light: int | None, every: float | None = None,
+                 patch: float = 1.5):
+        super().__init__(every)
+        self.body, self.phases, self.light, self.patch = int(body), list(phases), light, float(patch)
+        self.geometry = None
+
+    def _geometry(self, run):
+        if self.geometry is None:
+            self.geometry = run.solver.bodies[self.body].flooding_geometry(run.solver.dx)
+        return self.geometry
+
+    def header(self, run):
+        geo = self._geometry(run)
+        cols = ["t"] + [f"area_{n}" for n in self.phases]
+        for name, *_ in geo["openings"]:
+            cols += [f"v_{n}_{name}" for n in self.phases]
+        if self.light is not None:
+            cols += ["pockets", "pocket_area"]
+        return cols
+
+    def sample(self, run):
+        from matplotlib.path import Path as _Path
+
+        s = run.solver
+        p, dx = s.particles, s.dx
+        b = s.bodies[self.body]
+        geo = self._geometry(run)
+        fl = p.kind == FLUID
+        local = b.to_initial_frame(p.pos[fl])
+        inside = _Path(geo["hold"]).contains_points(local)
+        ph, vol, vel = p.phase[fl], p.mass[fl] / p.rho[fl], p.vel[fl]
+        row = [s.time] + [float(vol[inside & (ph == k)].sum()) for k in range(len(self.phases))]
+        # positions in the body's frame (the patch moves with the hull), velocities in the plane's, along the
+        # opening's outward normal turned with the hull
+        for _, c, nrm, _ in geo["openings"]:
+            n_now = b.rotate(nrm)[0]
+            for k in range(len(self.phases)):
+                m = ph == k
+                row.append(opening_velocity(local[m], vel[m], c, n_now, self.patch * dx))
+        if self.light is not None:
+            m = ph == self.light
+            a = trapped_pockets(local[m], vol[m], inside[m], dx)
+            row += [len(a), float(a.sum())]
+        return row
+
+    def write(self, run):
+        self._write(run.out / f"{self.name}.csv", self.header(run))
+

@@ -399,8 +399,13 @@ class Body(SchemePart):
         """Positions (n, 2) of the body's particles at t = 0."""
 
     @abstractmethod
-    def contains(self, pts: np.ndarray) -> np.ndarray:
-        """True for points inside the body (no fluid is made there)."""
+    def contains(self, pts: np.ndarray, dx: float = 0.0) -> np.ndarray:
+        """True for lattice points (spacing ``dx``) where no fluid is made: the body's material."""
+
+    def interior(self, pts: np.ndarray, dx: float = 0.0) -> np.ndarray:
+        """True for lattice points in the body's inside that is fluid domain (a hull's hold): fluid is made there
+        only by a block that names this body (``blocks[].body``); the rest of it starts empty. None by default."""
+        return np.zeros(len(pts), bool)
 
     @abstractmethod
     def setup(self, gravity, positions: np.ndarray, first_id: int = 0) -> None:

@@ -76,7 +76,7 @@ def scene_fingerprint(scene) -> str:
 
 #: the files a run writes into its directory (removed before a fresh run there)
 RUN_FILES = ("particles_*.vtu", "particles.pvd", "probes.csv", "bodies.csv", "energy.csv", "penetration.csv",
-             "gauges.csv", "front.csv",
+             "gauges.csv", "front.csv", "pockets.csv", "flooding*.csv",
              "summary.json", "scene.json", CHECKPOINT, "snapshot.png", ".checkpoint.*.tmp", ".*.tmp")
 
 

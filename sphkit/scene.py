@@ -75,6 +75,8 @@ class Block(_Model):
     fill: bool = Field(False, description="fill the rest of the domain (min/max not given)")
     shape: Literal["rectangle", "ellipse"] = Field("rectangle", description="the rectangle min-max, or the ellipse "
                                                                             "inscribed in it (a circle in a square)")
+    body: int | None = Field(None, ge=0, description="fill the hold of bodies[body] (a hull's inside; min/max "
+                                                     "not given): a body's hold no block names starts empty")
 
     def contains(self, pts):
         """Which points the block holds (a fill block: none; it takes the rest)."""
@@ -87,9 +89,11 @@ class Block(_Model):
 
     @model_validator(mode="after")
     def _shape(self):
-        if self.fill and (self.min is not None or self.max is not None):
-            raise ValueError("a fill block takes no min/max")
-        if not self.fill:
+        if (self.fill or self.body is not None) and (self.min is not None or self.max is not None):
+            raise ValueError("a fill block or a body's hold takes no min/max")
+        if self.fill and self.body is not None:
+            raise ValueError("a block either fills the rest (fill = true) or a body's hold (body = k), not both")
+        if not self.fill and self.body is None:
             if self.min is None or self.max is None:
                 raise ValueError("a block needs min and max (or fill = true)")
             Box(min=self.min, max=self.max)
@@ -148,6 +152,10 @@ class Output(_Model):
     png: bool = Field(False, description="also write a PNG picture of the last state (snapshot.png)")
     front: bool = Field(False, description="write the front of the densest phase (largest x) and its highest "
                                            "point as front.csv, sampled like the probes")
+    flooding: bool = Field(False, description="write the flooding of each body with a hold (hull-2d) as "
+                                              "flooding.csv: area of each phase inside, velocity at each opening, "
+                                              "trapped pockets of the light phase (sphkit.diagnostics."
+                                              "FloodingObserver), sampled like the probes")
     checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: by time only)")
     checkpoint_minutes: float = Field(10.0, ge=0, description="wall-clock minutes between checkpoints (0: never)")
 
@@ -270,7 +278,9 @@ class Scene(_Model):
             if b.phase not in self.phases:
                 raise ValueError(f"blocks[{k}].phase: {b.phase!r} is not defined in phases "
                                  f"(defined: {', '.join(names)})")
-            if not b.fill:
+            if b.body is not None and b.body >= len(self.bodies):
+                raise ValueError(f"blocks[{k}].body: {b.body} names no body (the scene has {len(self.bodies)})")
+            if not b.fill and b.body is None:
                 inside = Box(min=b.min, max=b.max)
                 d = self.domain
                 tol = 1e-9 * max(abs(v) for v in (*d.min, *d.max, 1.0))
@@ -280,7 +290,7 @@ class Scene(_Model):
                                      f"{d.min}-{d.max}")
         if sum(b.fill for b in self.blocks) > 1:
             raise ValueError("blocks: at most one block may fill the rest of the domain")
-        boxes = [(k, b) for k, b in enumerate(self.blocks) if not b.fill]
+        boxes = [(k, b) for k, b in enumerate(self.blocks) if not b.fill and b.body is None]
         for a, (ka, ba) in enumerate(boxes):
             for kb, bb in boxes[a + 1:]:
                 ox = min(ba.max[0], bb.max[0]) - max(ba.min[0], bb.min[0])
@@ -375,21 +385,31 @@ class Scene(_Model):
         d = self.domain
         pts = self.lattice(d.min, d.max)
         phase = np.full(len(pts), -1, np.int64)
+        bodies = self.make_bodies()
+        hold = np.zeros(len(pts), bool)  # lattice points in a body's hold: fluid only where a block names it
+        for b in bodies:
+            hold |= b.interior(pts, dx)
         for k, b in enumerate(self.blocks):
             if b.fill:
                 continue
-            m = (phase < 0) & b.contains(pts)
+            if b.body is not None:
+                m = (phase < 0) & bodies[b.body].interior(pts, dx)
+                if not m.any():
+                    raise ValueError(f"blocks[{k}]: bodies[{b.body}] has no hold at dx = {dx} (a body without "
+                                     f"an inside that is fluid domain)")
+                phase[m] = used.index(b.phase)
+                continue
+            m = (phase < 0) & ~hold & b.contains(pts)
             if not m.any():
                 raise ValueError(f"blocks[{k}]: {b.min}-{b.max} holds no particle centre at dx = {dx} (a block "
                                  f"narrower than dx makes no particles); enlarge it or refine dx")
             phase[m] = used.index(b.phase)
         for b in self.blocks:
             if b.fill:
-                phase[phase < 0] = used.index(b.phase)
+                phase[(phase < 0) & ~hold] = used.index(b.phase)
         keep = phase >= 0
-        bodies = self.make_bodies()
         for b in bodies:
-            keep &= ~b.contains(pts)
+            keep &= ~b.contains(pts, dx)
         fpos, fphase = pts[keep], phase[keep]
         if len(fpos) == 0:
             raise ValueError("blocks: the scene makes no fluid particle (every block is empty or inside a body)")
@@ -454,7 +474,8 @@ class Scene(_Model):
         d, dx = self.domain, self.dx
         for name, lo, hi in [("domain", d.min, d.max)] + [(f"blocks[{k}]", b.min, b.max)
                                                           for k, b in enumerate(self.blocks)
-                                                          if not b.fill and b.shape == "rectangle"]:
+                                                          if not b.fill and b.body is None
+                                                          and b.shape == "rectangle"]:
             for axis, a, b0 in ((0, lo[0], hi[0]), (1, lo[1], hi[1])):
                 for v in (a, b0):
                     n = (v - d.min[axis]) / dx
@@ -528,6 +549,16 @@ class Scene(_Model):
                                       for g in self.gauges], every=self.output.probe_every))
         if self.output.front:
             out.append(FrontObserver(heavy, every=self.output.probe_every))
+        if self.output.flooding:
+            from .diagnostics import FloodingObserver
+
+            light = int(np.argmin([e.rho0 for e in eos])) if len(eos) > 1 else None
+            for k, b in enumerate(self.make_bodies()):
+                if hasattr(b, "flooding_geometry"):
+                    o = FloodingObserver(k, used, light, every=self.output.probe_every)
+                    if k:  # a second hull writes flooding_1.csv
+                        o.name = f"{o.name}_{k}"
+                    out.append(o)
         return out
 
     def probe_specs(self):

@@ -48,12 +48,12 @@ def _tank_with_body(body, g=(0.0, -9.81), W=0.8, H=0.4, dx=0.02, p0=0.0, alpha=0
 
 
 def test_half_density_box_floats_at_archimedes_draft():
-    w, hgt, rho_b = 0.3, 0.16, 500.0
+    w, hgt, rho_b = 0.32, 0.16, 500.0  # edges on the lattice lines of dx = 0.02
     draft = rho_b / 1000.0 * hgt
     H = 0.4
     # start at the expected draft: the water level rises by the displaced area / tank width
     s = _tank_with_body(box(center=[0.4, H - draft + hgt / 2], width=w, height=hgt, mass=rho_b * w * hgt,
-                            inertia=rho_b * w * hgt * (w**2 + hgt**2) / 12), H=H, dx=0.01, end=1.0)
+                            inertia=rho_b * w * hgt * (w**2 + hgt**2) / 12), H=H, dx=0.02, end=1.0)
     b = s.bodies[0]
     zs = []
     for _ in range(s.n_steps(1.0)):
@@ -64,7 +64,7 @@ def test_half_density_box_floats_at_archimedes_draft():
     fl = p.kind == FLUID
     # free surface far from the box: the top of the water column near the walls
     near_wall = fl & ((p.pos[:, 0] < 0.1) | (p.pos[:, 0] > 0.7))
-    surface = np.percentile(p.pos[near_wall, 1], 99.5) + 0.005
+    surface = np.percentile(p.pos[near_wall, 1], 99.5) + 0.5 * 0.02
     got = surface - (np.mean(zs) - hgt / 2)
     print(f"draft {got:.4f} m, Archimedes {draft:.4f} m")
     assert got == pytest.approx(draft, rel=0.02)

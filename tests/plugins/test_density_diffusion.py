@@ -92,7 +92,7 @@ def test_tank_at_rest_keeps_its_floor_pressure_with_antuono():
 
     H, W, G = 0.2, 0.4, 9.81
     s = Scene.model_validate(dict(
-        dx=0.01, end_time=1.0, domain={"min": [0, 0], "max": [W, H]},
+        dx=0.02, end_time=1.0, domain={"min": [0, 0], "max": [W, H]},
         phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 10 * np.sqrt(G * H)}}},
         blocks=[{"phase": "water", "min": [0, 0], "max": [W, H]}],
         scheme={"viscosity": {"name": "monaghan-artificial", "alpha": 0.1}, "filter": "none",

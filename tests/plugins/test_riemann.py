@@ -111,6 +111,36 @@ def test_transport_correction_equals_numpy_reference_and_leaves_a_lattice_alone(
     assert np.abs(ref2[(q.kind == FLUID) & (q.phase == 0)]).max() == 0.0  # water not corrected with phases = [1]
 
 
+def test_transport_correction_leaves_a_free_surface_alone():
+    """An open tank of one phase, perturbed: the particles of the top two rows (div r 1.2 and 1.7; at the walls 1.5
+    and 1.8) are not moved, though their sums point out of the water; those below are; compiled equals numpy."""
+    sc = Scene.model_validate(dict(
+        dx=0.05, end_time=1.0, domain={"min": [0, 0], "max": [1.0, 0.6]},
+        phases={"water": {"eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 20.0}}},
+        blocks=[{"phase": "water", "min": [0, 0], "max": [1.0, 0.4]}],
+        scheme={"formulation": "riemann", "boundary": "mirror", "viscosity": "none", "filter": "none",
+                "terms": [{"name": "transport-correction", "phases": [0]}]}))
+    s = sc.build()
+    p = s.particles
+    fl = p.kind == FLUID
+    rng = np.random.default_rng(3)
+    p.pos[fl] += rng.uniform(-0.1, 0.1, (fl.sum(), 2)) * s.dx
+    t, k = s.scheme.terms[0], s.scheme.kernel
+    before = p.pos.copy()
+    ref = t.shift_np(p.pos, p.rho, p.mass, p.phase, p.kind, lambda r2: k.grad_factor_np(r2, s.h), s.h, [0])
+    s.after_step(s.pipeline.step_passes(0))
+    moved = p.pos - before
+    np.testing.assert_allclose(moved, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    top = fl & (p.pos[:, 1] > 0.4 - 2 * s.dx)
+    inner = fl & (p.pos[:, 1] < 0.4 - 3 * s.dx) & (p.pos[:, 0] > 3 * s.dx) & (p.pos[:, 0] < 1.0 - 3 * s.dx)
+    assert np.abs(moved[top]).max() == 0.0
+    assert np.abs(moved[inner]).max() > 1e-4 * s.dx
+    # without the switch the top row is pushed up, out of the water
+    free = t.model_copy(update={"free_surface": 0.0}).shift_np(p.pos, p.rho, p.mass, p.phase, p.kind,
+                                                               lambda r2: k.grad_factor_np(r2, s.h), s.h, [0])
+    assert free[top, 1].mean() > 0.01 * s.dx
+
+
 def _tank(c_air, dx=0.025, H=0.5, W=1.0):
     c0 = 10 * np.sqrt(9.81 * H)
     phases = {"water": {"eos": {"name": "linear", "rho0": 1000.0, "sound_speed": c0}},

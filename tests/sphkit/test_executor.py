@@ -1,8 +1,5 @@
 """The executors: the symmetric pair loop (half stencil, both directions, banded threads) gives
-the gather loop's sums, and its result does not depend on the number of threads."""
-
-import subprocess
-import sys
+the gather loop's sums (that a run does not depend on the number of threads: tests/sphkit/test_jit_cache.py)."""
 
 import numpy as np
 import pytest
@@ -38,30 +35,6 @@ def test_symmetric_fluid_pass_equals_gather(name, over):
     s.pipeline["rates"](d, g)
     np.testing.assert_allclose(p.acc[fl], acc, rtol=0, atol=1e-11 * np.abs(acc).max())
     np.testing.assert_allclose(p.drho[fl], drho, rtol=0, atol=1e-11 * np.abs(drho).max())
-
-
-SCRIPT = """
-import numpy as np, hashlib
-from sphkit.scene import load_scene
-s = load_scene("dam-break", {"dx": 0.05, "output.dir": "unused"}).build()
-for _ in range(30):
-    s.step()
-p = s.particles
-print(hashlib.sha256(p.pos.tobytes() + p.vel.tobytes() + p.rho.tobytes()).hexdigest())
-"""
-
-
-def test_results_do_not_depend_on_thread_count():
-    """Bit for bit. Both processes compile afresh (SPHKIT_CACHE=0): code loaded from the disk cache and code
-    compiled in the process differ in the last bit here and there (4e-16 in 10 of 8,820 values after 30 steps,
-    session 5), so a cache written between the two runs would fail this test for a reason other than threads."""
-    out = []
-    for threads in ("1", "2"):
-        r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600,
-                           env={**__import__("os").environ, "NUMBA_NUM_THREADS": threads, "SPHKIT_CACHE": "0"})
-        assert r.returncode == 0, r.stderr
-        out.append(r.stdout.strip())
-    assert out[0] == out[1]
 
 
 def test_tabulated_kernel_gradient_changes_the_fluid_pass_within_its_table_error():

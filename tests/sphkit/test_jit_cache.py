@@ -1,5 +1,6 @@
 """The disk cache of compiled passes: a stable key across processes, a changed key for changed
-code or captured values, and a second process that loads instead of compiling, with the same result."""
+code or captured values, and a second process that loads instead of compiling, with the same result; the same
+result on one thread and on two."""
 
 import os
 import subprocess
@@ -33,10 +34,13 @@ def test_second_process_loads_the_cache_with_the_same_result(tmp_path):
     fp1, hits1, res1 = _run({**env, "PYTHONHASHSEED": "1"})
     fp2, hits2, res2 = _run({**env, "PYTHONHASHSEED": "2"})  # another hash seed: sets order differently
     fp3, hits3, res3 = _run({"SPHKIT_CACHE": "0"})
-    assert fp1 == fp2 == fp3
+    # the result does not depend on the thread count, bit for bit: both of these processes compile afresh
+    # (SPHKIT_CACHE=0), so that a cache written between them cannot be the reason for a difference
+    fp4, hits4, res4 = _run({"SPHKIT_CACHE": "0", "NUMBA_NUM_THREADS": "2"})
+    assert fp1 == fp2 == fp3 == fp4
     assert int(hits2) >= 1  # the fluid pass came from the cache
-    assert int(hits3) == 0
-    assert res1 == res2 == res3
+    assert int(hits3) == int(hits4) == 0
+    assert res1 == res2 == res3 == res4
 
 
 def test_fingerprint_changes_with_captured_values_and_methods(registry):

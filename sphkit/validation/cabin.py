@@ -1,0 +1,455 @@
+"""The damaged cabin of Cao et al. section 3 (Table 1, Figs 10-22): a U-shaped hull section with a broadside
+opening floods and heels, with and without air, with deck openings of several sizes.
+
+Each run writes bodies.csv (heel, barycentre), flooding.csv (water and air in the hold, the velocity at each
+opening, trapped air pockets) and snapshots; ``validate`` tabulates per run the figures of the paper's
+findings, checks the findings (a)-(f) one by one where their cases have run, and draws charts like Figs 10-22.
+The geometry, the scheme and every choice the paper leaves open are in the scenes ``cabin`` and ``cabin-single``
+(sphkit/scenes/) and docs/methods.md ("The damaged cabin").
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..runner import REFERENCE_RATE
+
+B_OPEN = 4.0  #: b, the broadside opening's height [m]
+BREADTH = 16.0  #: B [m]
+CENTRE_X = 35.0  #: the hull's centre line [m]
+SNAPSHOT_TIMES = (4.0, 5.0, 6.0, 10.0)  #: Fig. 10
+
+#: case -> (scene, deck openings [(centre from the centre line, width)] or None for an intact hull, what it is)
+CASES = {
+    "1": ("cabin-single", [], "no air"),
+    "2": ("cabin", [], "air, no deck opening"),
+    "3": ("cabin", [(0.0, B_OPEN / 2)], "deck opening b/2"),
+    "4": ("cabin", [(0.0, B_OPEN / 4)], "deck opening b/4"),
+    "5": ("cabin", [(0.0, B_OPEN / 8)], "deck opening b/8"),
+    "6": ("cabin", [(0.0, B_OPEN / 10)], "deck opening b/10"),
+    "7": ("cabin", [(-BREADTH / 3, B_OPEN / 12), (0.0, B_OPEN / 12), (BREADTH / 3, B_OPEN / 12)],
+          "three deck openings of b/12, B/3 apart"),
+    "intact": ("cabin-single", None, "intact hull, no air"),
+    "intact-air": ("cabin", None, "intact hull, with air"),
+}
+#: the deck opening's width of the single-opening cases (Figs 16-19)
+OPENING_SIZE = {"3": B_OPEN / 2, "4": B_OPEN / 4, "5": B_OPEN / 8, "6": B_OPEN / 10}
+
+_PAPER_WATER = {"name": "tait", "rho0": 1000.0, "gamma": 7.0, "sound_speed": 62.64}
+_PAPER_SCHEME = {"scheme.formulation": "volume",
+                 "scheme.viscosity": {"name": "monaghan-artificial", "alpha": 0.03, "walls": "free-slip"},
+                 "scheme.boundary": {"name": "dummy-adami", "layers": 3},
+                 "scheme.filter": {"name": "shepard", "every": 20}, "scheme.terms": [], "cfl": 0.1}
+#: variant -> {scene name -> overrides}. ``riemann``: the scenes as they are (the two-phase Riemann-SPH with physical
+#: air); ``paper``: Cao et al.'s scheme (Tait with one B, c_a = 12.5 c_w, cohesion chi = 0.5, P0 = 1000 Pa, the
+#: volume formulation, Monaghan's viscosity alpha = 0.03, Adami's dummy particles, Shepard every 20 steps)
+VARIANTS = {
+    "riemann": {"cabin": {}, "cabin-single": {}},
+    "paper": {
+        "cabin": {**_PAPER_SCHEME, "phases.water.eos": {**_PAPER_WATER, "background_pressure": 1000.0},
+                  "phases.air.stiffness_from": "water",
+                  "phases.air.eos": {"name": "tait", "rho0": 1.29, "gamma": 1.4, "chi": 0.5,
+                                     "background_pressure": 1000.0},
+                  "checks.density_bounds": [0.5, 2.0]},
+        "cabin-single": {**_PAPER_SCHEME, "phases.water.eos": _PAPER_WATER},
+    },
+}
+
+
+def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
+    tag = (f"-w{width:g}" if width else "") + (f"-air{air_top:g}" if air_top else "")
+    return Path(out) / variant / f"dx{dx:g}" / f"case{case}{tag}"
+
+
+def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=None):
+    """The scene of one run. ``width``: the domain's width [m], the hull kept at its centre; ``air_top``: the top
+    of the air layer above the sea [m] (the scene's: 8 m)."""
+    from ..scene import load_scene
+
+    if case not in CASES:
+        raise ValueError(f"case {case!r}: allowed {', '.join(CASES)}")
+    if variant not in VARIANTS:
+        raise ValueError(f"variant {variant!r}: allowed {', '.join(VARIANTS)}")
+    name, deck, _ = CASES[case]
+    over = {"dx": dx, "end_time": end, "output.dir": str(out), "output.checkpoint_minutes": 10.0,
+            **VARIANTS[variant][name]}
+    if deck is None:
+        over["bodies.0.side_opening"] = "none"
+    else:
+        over["bodies.0.deck_openings"] = [{"center": c, "width": w} for c, w in deck]
+    scene = load_scene(name, over)
+    if width or air_top:
+        data = scene.model_dump()
+        lo, hi = list(data["domain"]["min"]), list(data["domain"]["max"])
+        if width:
+            lo[0], hi[0] = CENTRE_X - width / 2, CENTRE_X + width / 2
+        top_air = air_top or max((b["max"][1] for b in data["blocks"] if b.get("max")), default=hi[1])
+        if air_top:
+            hi[1] = max(hi[1], air_top + 4.0)  # the side walls stand 4 m above the air
+        data["domain"] = {"min": lo, "max": hi}
+        for b in data["blocks"]:
+            if b.get("min") is not None:
+                b["min"] = [lo[0], b["min"][1]]
+                b["max"] = [hi[0], top_air if b["min"][1] >= 0.0 else b["max"][1]]
+        scene = type(scene).model_validate({**overrides_applied(data, overrides)})
+    elif overrides:
+        scene = type(scene).model_validate(overrides_applied(scene.model_dump(), overrides))
+    return scene
+
+
+def overrides_applied(data, overrides):
+    from ..scene import apply_override
+
+    for k, v in (overrides or {}).items():
+        apply_override(data, k, v)
+    return data
+
+
+def estimate(case, variant, dx, end, width=None, air_top=None, overrides=None):
+    import tempfile
+
+    return scene_for(case, variant, dx, end, tempfile.gettempdir(), width, air_top, overrides).cost()
+
+
+# --------------------------------------------------------------------------- reading a run
+def _csv(path: Path) -> dict:
+    head = path.read_text().splitlines()[0].split(",")
+    d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {c: d[:, k] for k, c in enumerate(head)}
+
+
+def load(d: Path) -> dict:
+    """bodies.csv and flooding.csv of a run, on their own time axes: {"body": {...}, "flood": {...}}."""
+    out = {"body": _csv(d / "bodies.csv")}
+    if (d / "flooding.csv").exists():
+        out["flood"] = _csv(d / "flooding.csv")
+    return out
+
+
+def heel_deg(body):
+    """Heel [deg], positive towards the opening's side (the left: theta > 0 lowers it)."""
+    return np.degrees(body["theta"])
+
+
+def first_max_heel(t, heel, drop=0.5):
+    """(time, value) of the first maximum of the heel: its running maximum once the heel has fallen ``drop``
+    degrees below it; (nan, nan) when it never falls back."""
+    run = np.maximum.accumulate(heel)
+    back = np.flatnonzero((run - heel > drop) & (run > 1.0))
+    if not len(back):
+        return float("nan"), float("nan")
+    k = int(np.argmax(heel[: back[0] + 1]))
+    return float(t[k]), float(heel[k])
+
+
+def _at(t, y, when):
+    return float(np.interp(when, t, y)) if len(t) and t[-1] >= when - 1e-9 else float("nan")
+
+
+def metrics(d: Path, case: str) -> dict:
+    r = load(d)
+    b = r["body"]
+    t, heel = b["time"], heel_deg(b)
+    row = {"t_end": float(t[-1])}
+    row["t_heel_max1"], row["heel_max1"] = first_max_heel(t, heel)
+    after = t > row["t_heel_max1"] if np.isfinite(row["t_heel_max1"]) else np.zeros(len(t), bool)
+    row["heel_min_after"] = float(heel[after].min()) if after.any() else float("nan")
+    for when in (4.0, 6.0, 10.0, 15.0):
+        row[f"heel_t{when:g}"] = _at(t, heel, when)
+        row[f"dxG_t{when:g}"] = _at(t, b["x"] - b["x"][0], when)
+        row[f"dzG_t{when:g}"] = _at(t, b["z"] - b["z"][0], when)
+    row["vxG_min"], row["vzG_min"] = float(b["vx"].min()), float(b["vz"].min())
+    if case.startswith("intact"):
+        row["heave_max_over_d"] = float(np.abs(b["z"] - b["z"][0]).max() / 4.2)
+        row["heel_abs_max"] = float(np.abs(heel).max())
+    f = r.get("flood")
+    if f is not None:
+        tf = f["t"]
+        for when in (2.0, 4.0, 6.0, 10.0, 15.0):
+            row[f"flood_t{when:g}"] = _at(tf, f["area_water"], when)
+        for col in f:
+            if col.startswith("v_") and "_deck" in col:
+                v = np.nan_to_num(f[col], nan=0.0)
+                row[f"peak_{col}"] = float(v.max())
+                row[f"t_peak_{col}"] = float(tf[int(np.argmax(v))])
+        if "pocket_area" in f:
+            big = np.flatnonzero(f["pocket_area"] >= 1.0)
+            row["t_pocket"] = float(tf[big[0]]) if len(big) else float("nan")
+            row["pocket_area_end"] = float(f["pocket_area"][-1])
+    return row
+
+
+# --------------------------------------------------------------------------- the paper's findings
+def findings(rows: dict) -> list[dict]:
+    """The findings (a)-(f) of Cao et al. section 3 checked on ``rows`` ({case: (metrics, run data)}) where their
+    cases have run; each {"id", "finding", "measured", "holds"}."""
+    out = []
+
+    def have(*cs):
+        return all(c in rows for c in cs)
+
+    if have("1", "2"):
+        f1, f2 = rows["1"][1].get("flood"), rows["2"][1].get("flood")
+        ts = np.arange(2.0, 8.01, 0.5)
+        ts = ts[(ts <= f1["t"][-1]) & (ts <= f2["t"][-1])]
+        ratio = np.interp(ts, f2["t"], f2["area_water"]) / np.maximum(np.interp(ts, f1["t"], f1["area_water"]), 1e-9)
+        m = float(np.mean(ratio)) if len(ratio) else float("nan")
+        out.append({"id": "a", "finding": "with air the flooded water is about half of that without (Fig. 13)",
+                    "measured": f"flood(case 2) / flood(case 1) over t = 2-8 s: mean {m:.2f} (range "
+                                f"{ratio.min():.2f}-{ratio.max():.2f})" if len(ratio) else "no common time",
+                    "holds": bool(0.35 <= m <= 0.65) if len(ratio) else None})
+        b1, b2 = rows["1"][1]["body"], rows["2"][1]["body"]
+        t1 = rows["1"][0]["t_heel_max1"]
+        if np.isfinite(t1):
+            tt = np.linspace(0.0, t1, 50)
+            dh = np.abs(np.interp(tt, b2["time"], heel_deg(b2)) - np.interp(tt, b1["time"], heel_deg(b1))).max()
+            dz = np.abs(np.interp(tt, b2["time"], b2["z"]) - np.interp(tt, b1["time"], b1["z"])).max()
+            h1, h2 = rows["1"][0]["heel_max1"], rows["2"][0]["heel_max1"]
+            lo1, lo2 = rows["1"][0]["heel_min_after"], rows["2"][0]["heel_min_after"]
+            out.append({"id": "b", "finding": "air changes neither heel nor barycentre before the first maximum heel, "
+                                              "and reduces the heel after it (Figs 11-12)",
+                        "measured": f"before t = {t1:.2f} s: max |heel difference| {dh:.2f} deg, max |z_G difference| "
+                                    f"{dz:.3f} m; first maximum {h1:.1f} (no air) vs {h2:.1f} deg (air); the heel to "
+                                    f"the other side after it {lo1:.1f} vs {lo2:.1f} deg",
+                        "holds": bool(dh < 0.25 * abs(h1) and abs(lo2) < abs(lo1))})
+    sizes = [c for c in ("3", "4", "5", "6") if c in rows]
+    if len(sizes) >= 3:
+        pk = {c: rows[c][0].get("peak_v_air_deck0", float("nan")) for c in sizes}
+        order = sorted(sizes, key=lambda c: OPENING_SIZE[c])
+        falls = all(pk[a] >= pk[b] for a, b in zip(order, order[1:]))
+        big = [c for c in order if OPENING_SIZE[c] >= B_OPEN / 8]
+        prod = [pk[c] * OPENING_SIZE[c] for c in big]
+        spread = (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
+        out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ 1/size "
+                                          "above b/8 (Fig. 16)",
+                    "measured": "peak air velocity out of the deck opening: " + ", ".join(
+                        f"case {c} ({OPENING_SIZE[c]:g} m) {pk[c]:.2f} m/s" for c in order)
+                        + f"; peak x size from b/8 up spreads by a factor {spread:.2f}",
+                    "holds": bool(falls and spread < 1.5)})
+        t_max = [rows[c][0]["t_heel_max1"] for c in sizes]
+        t0 = np.nanmin(t_max) if np.isfinite(t_max).any() else float("nan")
+        if np.isfinite(t0):
+            tt = np.linspace(0.0, t0, 50)
+            hs = np.array([np.interp(tt, rows[c][1]["body"]["time"], heel_deg(rows[c][1]["body"])) for c in sizes])
+            fs = np.array([np.interp(tt, rows[c][1]["flood"]["t"], rows[c][1]["flood"]["area_water"]) for c in sizes])
+            hmax = np.abs(hs).max()
+            out.append({"id": "d", "finding": "heel and flood of cases 3-6 nearly coincide before the first maximum "
+                                              "heel (Figs 17-18)",
+                        "measured": f"before t = {t0:.2f} s: heel spread {np.ptp(hs, axis=0).max():.2f} deg (of "
+                                    f"{hmax:.1f}), flood spread {np.ptp(fs, axis=0).max():.2f} m^2 (of "
+                                    f"{np.abs(fs).max():.1f})",
+                        "holds": bool(np.ptp(hs, axis=0).max() < 0.15 * hmax
+                                      and np.ptp(fs, axis=0).max() < 0.15 * max(np.abs(fs).max(), 1e-9))})
+    if have("4", "7"):
+        v4 = rows["4"][0].get("peak_v_air_deck0", float("nan"))
+        v7 = rows["7"][0].get("peak_v_air_deck1", float("nan"))  # the centre one of three
+        out.append({"id": "e", "finding": "three openings give a smaller centre velocity than one of the same total "
+                                          "width (Fig. 21)",
+                    "measured": f"peak air velocity at the centre opening: one of b/4 {v4:.2f} m/s, the centre one of "
+                                f"three b/12 {v7:.2f} m/s",
+                    "holds": bool(v7 < v4)})
+    if have("2"):
+        tp = rows["2"][0].get("t_pocket", float("nan"))
+        out.append({"id": "f", "finding": "an air pocket forms once the broadside opening is submerged (Fig. 14, "
+                                          "t ~ 13-14 s)",
+                    "measured": f"first trapped pocket of >= 1 m^2 at t = {tp:.2f} s" if np.isfinite(tp)
+                    else "no trapped pocket of >= 1 m^2",
+                    "holds": bool(np.isfinite(tp))})
+    return out
+
+
+# --------------------------------------------------------------------------- the command
+def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=True, dry_run=False, max_cost=None,
+             width=None, air_top=None, overrides=None):
+    """Print the cost of every run ("case N"), run what is missing (continuing from checkpoints), then tabulate,
+    check the findings and chart every run there is."""
+    from ..runner import run_scene
+    from .dam_break import skip_note
+
+    out = Path(out)
+    cost = {}
+    for v in variants:
+        for dx in dxs:
+            for c in cases:
+                n, steps = estimate(c, v, dx, end, width, air_top, overrides)
+                cost[(v, dx, c)] = n * steps
+                print(f"plan: case {c} ({CASES[c][2]}), {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
+                      f"{n * steps:.3g} particle-steps (~{n * steps / REFERENCE_RATE / 60:.0f} min at "
+                      f"{REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
+    if dry_run:
+        return None
+    table, skipped, data = [], [], {}
+    for v in variants:
+        for dx in dxs:
+            for c in cases:
+                d = run_dir(out, v, dx, c, width, air_top)
+                if _needs_run(d):
+                    if max_cost and cost[(v, dx, c)] > max_cost:
+                        skipped.append({"case": c, "variant": v, "dx": dx,
+                                        "not_run": skip_note(cost[(v, dx, c)], max_cost)})
+                        if not (d / "bodies.csv").exists():
+                            continue
+                    else:
+                        scene = scene_for(c, v, dx, end, d, width, air_top, overrides)
+                        run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
+                                  label=f"case {c}")
+                st = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
+                row = {"case": c, "variant": v, "dx": dx, "what": CASES[c][2], "particles": st.get("particles"),
+                       "steps": st.get("steps"), "wall_s": st.get("wall_s_total", st.get("wall_s")),
+                       "particle_steps_per_s": st.get("particle_steps_per_s_total", st.get("particle_steps_per_s")),
+                       "stopped_by": (st.get("error") or "")[:80]}
+                hull = json.loads((d / "scene.json").read_text())["bodies"][0] if (d / "scene.json").exists() else {}
+                row["mass"], row["inertia"] = hull.get("mass"), hull.get("inertia")
+                row.update(metrics(d, c))
+                table.append(row)
+                data[(v, dx, c)] = (row, load(d))
+    checks = {}
+    for v in variants:
+        for dx in dxs:
+            rows = {c: data[(v, dx, c)] for c in cases if (v, dx, c) in data}
+            if rows:
+                checks[f"{v} dx={dx:g}"] = findings(rows)
+    out.mkdir(parents=True, exist_ok=True)
+    _charts(out, data)
+    (out / "metrics.json").write_text(json.dumps({"runs": table + skipped, "findings": checks}, indent=1,
+                                                 default=float))
+    for row in table:
+        print(" ".join(f"{k}={val:.4g}" if isinstance(val, float) else f"{k}={val}" for k, val in row.items()))
+    for m in skipped:
+        print(f"case {m['case']} {m['variant']} dx = {m['dx']:g}: {m['not_run']}")
+    for key, fs in checks.items():
+        for f in fs:
+            mark = {True: "holds", False: "DOES NOT HOLD", None: "n/a"}[f["holds"]]
+            print(f"finding ({f['id']}) {key}: {mark}: {f['measured']}  [{f['finding']}]")
+    return {"runs": table + skipped, "findings": checks}
+
+
+def _needs_run(d: Path) -> bool:
+    f = d / "summary.json"
+    if not f.exists():
+        return True
+    st = json.loads(f.read_text())
+    return not (st.get("ok") or (st.get("error") or "").startswith("health check"))
+
+
+# --------------------------------------------------------------------------- charts
+def _charts(out: Path, data: dict):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = sorted({(v, dx) for v, dx, _ in data})
+    for v, dx in groups:
+        runs = {c: data[(v, dx, c)][1] for vv, dd, c in data if (vv, dd) == (v, dx)}
+        tag = f"{v}-dx{dx:g}"
+        # Figs 11-13: with and without air
+        if "1" in runs or "2" in runs:
+            fig, axs = plt.subplots(1, 4, figsize=(17, 3.8))
+            for c, lab in (("1", "case 1, no air"), ("2", "case 2, air")):
+                if c not in runs:
+                    continue
+                b, f = runs[c]["body"], runs[c].get("flood")
+                axs[0].plot(b["time"], heel_deg(b), label=lab)
+                axs[1].plot(b["time"], b["x"] - b["x"][0], label=lab)
+                axs[2].plot(b["time"], b["z"] - b["z"][0], label=lab)
+                if f is not None:
+                    axs[3].plot(f["t"], f["area_water"], label=lab)
+            for ax, yl, ttl in zip(axs, ["heel [deg] (+: to the opening)", "x_G - x_G0 [m]", "z_G - z_G0 [m]",
+                                         "water in the hold [m^2]"], ["Fig. 11", "Fig. 12a", "Fig. 12b", "Fig. 13"]):
+                ax.set(xlabel="t [s]", ylabel=yl, title=f"{ttl}-like ({tag})")
+                ax.grid(alpha=0.3)
+            axs[0].legend(fontsize=8)
+            fig.tight_layout()
+            fig.savefig(out / f"fig11_13_air_{tag}.png", dpi=110)
+            plt.close(fig)
+        # Figs 16-19: the deck opening's size
+        sizes = [c for c in ("2", "3", "4", "5", "6") if c in runs]
+        if any(c in OPENING_SIZE for c in sizes):
+            fig, axs = plt.subplots(1, 5, figsize=(21, 3.8))
+            for c in sizes:
+                b, f = runs[c]["body"], runs[c]["flood"]
+                lab = f"case {c} ({CASES[c][2]})"
+                axs[0].plot(b["time"], heel_deg(b), label=lab)
+                axs[1].plot(f["t"], f["area_water"], label=lab)
+                axs[2].plot(b["time"], b["vx"], label=lab)
+                axs[3].plot(b["time"], b["vz"], label=lab)
+                if "v_air_deck0" in f:
+                    axs[4].plot(f["t"], f["v_air_deck0"], label=lab)
+            for ax, yl, ttl in zip(axs, ["heel [deg]", "water in the hold [m^2]", "v_x of G [m/s]", "v_z of G [m/s]",
+                                         "air velocity out of the deck opening [m/s]"],
+                                   ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"]):
+                ax.set(xlabel="t [s]", ylabel=yl, title=f"{ttl}-like ({tag})")
+                ax.grid(alpha=0.3)
+            axs[0].legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(out / f"fig16_19_opening_size_{tag}.png", dpi=110)
+            plt.close(fig)
+        # Figs 21-22: one opening against three
+        if "4" in runs and "7" in runs:
+            fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
+            for c in ("4", "7"):
+                b, f = runs[c]["body"], runs[c]["flood"]
+                axs[0].plot(b["time"], heel_deg(b), label=f"case {c}")
+                axs[1].plot(b["x"], b["z"], label=f"case {c}")
+                for col in [k for k in f if k.startswith("v_air_deck")]:
+                    axs[2].plot(f["t"], f[col], label=f"case {c} {col[6:]}")
+            for ax, xl, yl, ttl in zip(axs, ["t [s]", "x_G [m]", "t [s]"], ["heel [deg]", "z_G [m]",
+                                                                             "air velocity out [m/s]"],
+                                       ["Fig. 22a", "Fig. 22b", "Fig. 21"]):
+                ax.set(xlabel=xl, ylabel=yl, title=f"{ttl}-like ({tag})")
+                ax.grid(alpha=0.3)
+                ax.legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(out / f"fig21_22_openings_{tag}.png", dpi=110)
+            plt.close(fig)
+        _snapshots(out, v, dx, [c for c in ("1", "2") if c in runs], tag)
+
+
+def _snapshots(out: Path, variant, dx, cases, tag):
+    """Fig. 10: the particles coloured by speed at 4, 5, 6 and 10 s, one row per case, from the nearest VTU."""
+    if not cases:
+        return
+    import matplotlib.pyplot as plt
+    import meshio
+
+    fig, axs = plt.subplots(len(cases), len(SNAPSHOT_TIMES), figsize=(4.2 * len(SNAPSHOT_TIMES), 3.2 * len(cases)),
+                            squeeze=False)
+    sc = None
+    for row, c in enumerate(cases):
+        d = run_dir(out, variant, dx, c)
+        snaps = _pvd(d / "particles.pvd")
+        for col, when in enumerate(SNAPSHOT_TIMES):
+            ax = axs[row, col]
+            ax.set_title(f"case {c}, t = {when:g} s")
+            ax.set_aspect("equal")
+            ax.set_xlim(CENTRE_X - 14, CENTRE_X + 12)
+            ax.set_ylim(-10, 8)
+            if not snaps or snaps[-1][0] < when - 0.3:
+                continue
+            t, f = min(snaps, key=lambda s: abs(s[0] - when))
+            m = meshio.read(d / f)
+            pts, vel = m.points, m.point_data["velocity"]
+            kind = m.point_data["kind"]
+            speed = np.hypot(vel[:, 0], vel[:, 1])
+            fl = kind == 0
+            sc = ax.scatter(pts[fl, 0], pts[fl, 1], c=speed[fl], s=0.4 * (dx / 0.1), cmap="jet", vmin=0, vmax=6,
+                            rasterized=True)
+            ax.scatter(pts[kind == 2, 0], pts[kind == 2, 1], c="k", s=0.4 * (dx / 0.1), rasterized=True)
+    if sc is not None:
+        fig.colorbar(sc, ax=axs, shrink=0.8, label="|v| [m/s]")
+    fig.savefig(out / f"fig10_snapshots_{tag}.png", dpi=110)
+    plt.close(fig)
+
+
+def _pvd(path: Path):
+    """[(time, file), ...] of a ParaView collection."""
+    import re
+
+    if not path.exists():
+        return []
+    return [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', path.read_text())]

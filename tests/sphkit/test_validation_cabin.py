@@ -1,0 +1,97 @@
+"""The damaged cabin (sphkit validate cabin): an intact hull floats at its draught and holds its heel (coarse);
+the cost lines name each case; the findings (a)-(f) are measured from the runs' files, and fail when the runs
+say otherwise."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sphkit.validation import cabin
+
+
+def test_intact_hull_floats_at_its_draught_and_holds_its_heel(tmp_path):
+    """dx = 0.2 m (the keel on the sea's lattice), a sea 8 m deep and 36 m wide, 1 s: the heave stays within 2% of
+    d = 4.2 m and the heel within 0.5 degree (the full check, 10 s in the 20 m sea: docs/validation.md)."""
+    from sphkit.runner import run_scene
+
+    sc = cabin.scene_for("intact", "riemann", 0.2, 1.0, tmp_path, width=36.0,
+                         overrides={"domain.min": [17.0, -8.0], "blocks.0.min": [17.0, -8.0], "output.vtu": False})
+    assert sc.domain.min[1] == -8.0 and sc.blocks[0].min == (17.0, -8.0)
+    run_scene(sc, progress=False)
+    b = cabin.load(tmp_path)["body"]
+    heave = np.abs(b["z"] - b["z"][0]).max()
+    heel = np.abs(cabin.heel_deg(b)).max()
+    print(f"intact hull, 1 s: heave {heave:.4f} m ({heave / 4.2:.2%} of d), heel {heel:.3f} deg")
+    assert heave < 0.02 * 4.2
+    assert heel < 0.5
+
+
+def test_dry_run_prints_one_cost_line_per_case(capsys):
+    assert cabin.validate([0.4], ["1", "4"], ["riemann"], dry_run=True) is None
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 and out[0].startswith("plan: case 1 ") and out[1].startswith("plan: case 4 ")
+    assert all("particle-steps" in line for line in out)
+
+
+def test_unknown_case_and_variant_are_refused():
+    with pytest.raises(ValueError, match="case '8'"):
+        cabin.scene_for("8", "riemann", 0.4, 1.0, "unused")
+    with pytest.raises(ValueError, match="variant 'fast'.*riemann, paper"):
+        cabin.scene_for("1", "fast", 0.4, 1.0, "unused")
+
+
+def _fake(d, heel_amp, flood_rate, deck=(), v_peak=(), pocket_at=None, t_end=15.0):
+    """A run's files: heel = amp sin(pi t / 6) (first maximum at 3 s), flood = rate t, the deck openings' air
+    velocity peaking at v_peak at 5 s."""
+    d.mkdir(parents=True)
+    t = np.linspace(0.0, t_end, 301)
+    th = np.radians(heel_amp * np.sin(np.pi * t / 6.0))
+    rows = ["time,body,x,z,vx,vz,theta,omega,Fx,Fz,T"] + [f"{a},0,35,{0.2 - 0.1 * a},0,-0.1,{c},0,0,0,0"
+                                                         for a, c in zip(t, th)]
+    (d / "bodies.csv").write_text("\n".join(rows) + "\n")
+    head = ["t", "area_water", "area_air"] + [f"v_{ph}_{n}" for n in ["side", *deck] for ph in ("water", "air")]
+    head += ["pockets", "pocket_area"]
+    lines = [",".join(head)]
+    for a in t:
+        vals = [a, flood_rate * a, 60.0 - flood_rate * a, -1.0, 0.5]
+        for v in v_peak:
+            vals += [0.0, v * np.exp(-((a - 5.0) ** 2))]
+        pocket = 2.0 if (pocket_at is not None and a >= pocket_at) else 0.0
+        vals += [1 if pocket else 0, pocket]
+        lines.append(",".join(f"{x:.6g}" for x in vals))
+    (d / "flooding.csv").write_text("\n".join(lines) + "\n")
+    (d / "summary.json").write_text(json.dumps({"particles": 100, "steps": 10, "wall_s": 1.0,
+                                                "particle_steps_per_s": 1000.0, "ok": True}))
+
+
+def test_findings_are_measured_from_the_runs(tmp_path, capsys):
+    root = tmp_path / "riemann" / "dx0.4"
+    _fake(root / "case1", 20.0, 4.0)
+    _fake(root / "case2", 19.5, 2.0, pocket_at=13.2)  # half the flood, air changes little before 3 s
+    for c, v in (("3", 2.0), ("4", 4.0), ("5", 8.0), ("6", 10.0)):
+        _fake(root / f"case{c}", 19.0, 2.5, deck=["deck0"], v_peak=[v])
+    _fake(root / "case7", 18.0, 2.4, deck=["deck0", "deck1", "deck2"], v_peak=[3.0, 3.5, 3.0])
+    res = cabin.validate([0.4], ["1", "2", "3", "4", "5", "6", "7"], ["riemann"], out=tmp_path, progress=False)
+    f = {x["id"]: x for x in res["findings"]["riemann dx=0.4"]}
+    assert set(f) == set("abcdef")
+    assert f["a"]["holds"] and "mean 0.50" in f["a"]["measured"]
+    assert f["c"]["holds"]  # 2, 4, 8 m/s at b/2, b/4, b/8: peak x size constant
+    assert f["e"]["holds"] and f["f"]["holds"] and "13.2" in f["f"]["measured"]
+    rows = {r["case"]: r for r in res["runs"]}
+    assert rows["1"]["t_heel_max1"] == pytest.approx(3.0, abs=0.06)
+    assert rows["4"]["peak_v_air_deck0"] == pytest.approx(4.0, rel=1e-3)
+    assert (tmp_path / "fig11_13_air_riemann-dx0.4.png").exists()
+    assert (tmp_path / "fig16_19_opening_size_riemann-dx0.4.png").exists()
+    assert json.loads((tmp_path / "metrics.json").read_text())["findings"]
+    out = capsys.readouterr().out
+    assert "finding (a) riemann dx=0.4: holds" in out
+
+
+def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
+    root = tmp_path / "riemann" / "dx0.4"
+    _fake(root / "case1", 20.0, 4.0)
+    _fake(root / "case2", 20.0, 4.0)  # air changes nothing: the flood is not halved, no pocket
+    res = cabin.validate([0.4], ["1", "2"], ["riemann"], out=tmp_path, progress=False)
+    f = {x["id"]: x for x in res["findings"]["riemann dx=0.4"]}
+    assert f["a"]["holds"] is False and f["f"]["holds"] is False
