@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 
@@ -261,8 +260,8 @@ def _validate(args) -> int:
         if args.resolution:
             raise UsageError("--resolution: the cabin takes --dx (particle spacing in m), e.g. --dx 0.4 0.2")
         cabin.validate(args.dx or [0.4], cases, variants, end=args.end or 15.0, out=args.out or "out/validate-cabin",
-                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost, width=args.width,
-                       air_top=args.air_top, overrides=_parse_set(args.set))
+                       progress=not args.quiet, dry_run=args.dry_run, max_cost=args.max_cost, widths=args.width,
+                       air_tops=args.air_top, overrides=_parse_set(args.set))
         return 0
     if args.dx or args.cases or args.width or args.air_top or args.end:
         raise UsageError("--dx, --cases, --width, --air-top and --end are options of 'validate cabin'")
@@ -400,8 +399,10 @@ def _main(argv=None) -> int:
     v.add_argument("--cases", nargs="+", help="cabin: comma- or space-separated, 1-7 (Table 1), intact, intact-air "
                                               "(default 1,2)")
     v.add_argument("--end", type=float, help="cabin: end time [s] (default 15)")
-    v.add_argument("--width", type=float, help="cabin: the domain's width [m], the hull at its centre (scene: 70)")
-    v.add_argument("--air-top", type=float, help="cabin: top of the air layer above the sea [m] (scene: 8)")
+    v.add_argument("--width", type=float, nargs="+", help="cabin: the domain's widths [m], the hull at the centre "
+                                                          "(scene: 70); more than one: how much they change the heel")
+    v.add_argument("--air-top", type=float, nargs="+", help="cabin: tops of the air layer above the sea [m] (scene: "
+                                                            "8); more than one: how much they change heel and flood")
     v.add_argument("--out")
     v.add_argument("--refdata", help="reference data folder (default $SPHKIT_REFDATA or ../shared/refdata)")
     v.add_argument("--dry-run", action="store_true", help="print the cost estimate only")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import jit
-from .particles import FLUID
 
 QUANTITIES = ("pressure", "density", "velocity_x", "velocity_z")
 

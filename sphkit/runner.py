@@ -8,7 +8,6 @@ and comes back on resume, and its files are written with every checkpoint and at
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import signal

@@ -10,8 +10,8 @@ The geometry, the scheme and every choice the paper leaves open are in the scene
 
 from __future__ import annotations
 
+import itertools
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -60,7 +60,13 @@ VARIANTS = {
 }
 
 
+#: the scenes' own domain width and air layer's top [m]: a run with these values has no tag in its folder's name
+DEFAULT_WIDTH, DEFAULT_AIR_TOP = 70.0, 8.0
+
+
 def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
+    width = None if width == DEFAULT_WIDTH else width
+    air_top = None if air_top == DEFAULT_AIR_TOP else air_top
     tag = (f"-w{width:g}" if width else "") + (f"-air{air_top:g}" if air_top else "")
     return Path(out) / variant / f"dx{dx:g}" / f"case{case}{tag}"
 
@@ -163,7 +169,8 @@ def metrics(d: Path, case: str) -> dict:
         row[f"dxG_t{when:g}"] = _at(t, b["x"] - b["x"][0], when)
         row[f"dzG_t{when:g}"] = _at(t, b["z"] - b["z"][0], when)
     row["vxG_min"], row["vzG_min"] = float(b["vx"].min()), float(b["vz"].min())
-    if case.startswith("intact"):
+    if case.startswith("intact"):  # the draught's change is minus the heave of G
+        row["draught_err_mean"] = float(-np.mean(b["z"] - b["z"][0]) / 4.2)
         row["heave_max_over_d"] = float(np.abs(b["z"] - b["z"][0]).max() / 4.2)
         row["heel_abs_max"] = float(np.abs(heel).max())
     f = r.get("flood")
@@ -264,68 +271,110 @@ def findings(rows: dict) -> list[dict]:
 
 # --------------------------------------------------------------------------- the command
 def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=True, dry_run=False, max_cost=None,
-             width=None, air_top=None, overrides=None):
+             widths=None, air_tops=None, overrides=None):
     """Print the cost of every run ("case N"), run what is missing (continuing from checkpoints), then tabulate,
-    check the findings and chart every run there is."""
+    check the findings and chart every run there is. ``widths`` and ``air_tops`` (lists) run each case in each
+    domain width and air layer and report how much the heel and the flood change (the first is the reference)."""
     from ..runner import run_scene
     from .dam_break import skip_note
 
     out = Path(out)
+    extents = [(w, a) for w in (widths or [DEFAULT_WIDTH]) for a in (air_tops or [DEFAULT_AIR_TOP])]
     cost = {}
     for v in variants:
         for dx in dxs:
             for c in cases:
-                n, steps = estimate(c, v, dx, end, width, air_top, overrides)
-                cost[(v, dx, c)] = n * steps
-                print(f"plan: case {c} ({CASES[c][2]}), {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
+                for width, air_top in extents:
+                    n, steps = estimate(c, v, dx, end, _given(width, DEFAULT_WIDTH), _given(air_top, DEFAULT_AIR_TOP),
+                                        overrides)
+                    cost[(v, dx, c, width, air_top)] = n * steps
+                    where = "" if (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP) else \
+                        f" (width {width:g} m, air to {air_top:g} m)"
+                    print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
                       f"{n * steps:.3g} particle-steps (~{n * steps / REFERENCE_RATE / 60:.0f} min at "
                       f"{REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
     if dry_run:
         return None
-    table, skipped, data = [], [], {}
+    table, skipped, data, other = [], [], {}, {}
     for v in variants:
         for dx in dxs:
-            for c in cases:
+            for c, (width, air_top) in itertools.product(cases, extents):
+                key = (v, dx, c, width, air_top)
                 d = run_dir(out, v, dx, c, width, air_top)
                 if _needs_run(d):
-                    if max_cost and cost[(v, dx, c)] > max_cost:
-                        skipped.append({"case": c, "variant": v, "dx": dx,
-                                        "not_run": skip_note(cost[(v, dx, c)], max_cost)})
+                    if max_cost and cost[key] > max_cost:
+                        skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
+                                        "not_run": skip_note(cost[key], max_cost)})
                         if not (d / "bodies.csv").exists():
                             continue
                     else:
-                        scene = scene_for(c, v, dx, end, d, width, air_top, overrides)
+                        scene = scene_for(c, v, dx, end, d, _given(width, DEFAULT_WIDTH),
+                                          _given(air_top, DEFAULT_AIR_TOP), overrides)
                         run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
                                   label=f"case {c}")
                 st = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
-                row = {"case": c, "variant": v, "dx": dx, "what": CASES[c][2], "particles": st.get("particles"),
+                row = {"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top, "what": CASES[c][2],
+                       "particles": st.get("particles"),
                        "steps": st.get("steps"), "wall_s": st.get("wall_s_total", st.get("wall_s")),
                        "particle_steps_per_s": st.get("particle_steps_per_s_total", st.get("particle_steps_per_s")),
                        "stopped_by": (st.get("error") or "")[:80]}
                 hull = json.loads((d / "scene.json").read_text())["bodies"][0] if (d / "scene.json").exists() else {}
                 row["mass"], row["inertia"] = hull.get("mass"), hull.get("inertia")
                 row.update(metrics(d, c))
+                if (d / "scene.json").exists():
+                    from ..plugins import get_registry
+
+                    row["openings_resolved_m"] = get_registry().create("body", hull).resolved_openings(dx)
                 table.append(row)
-                data[(v, dx, c)] = (row, load(d))
+                if (width, air_top) == extents[0]:
+                    data[(v, dx, c)] = (row, load(d))
+                else:
+                    other[(v, dx, c, width, air_top)] = load(d)
     checks = {}
     for v in variants:
         for dx in dxs:
             rows = {c: data[(v, dx, c)] for c in cases if (v, dx, c) in data}
             if rows:
                 checks[f"{v} dx={dx:g}"] = findings(rows)
+    extent = []  # how much the heel and the flood change with the domain's width or the air layer
+    for (v, dx, c, width, air_top), r in other.items():
+        if (v, dx, c) not in data:
+            continue
+        ref = data[(v, dx, c)][1]
+        t_end = min(ref["body"]["time"][-1], r["body"]["time"][-1])
+        tt = np.linspace(0.0, t_end, 300)
+        dh = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"]))
+                    - np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()
+        hmax = np.abs(heel_deg(ref["body"])).max()
+        row = {"case": c, "variant": v, "dx": dx, "reference": list(extents[0]), "width": width, "air_top": air_top,
+               "t_end": float(t_end), "heel_diff_max_deg": float(dh), "heel_abs_max_deg": float(hmax)}
+        if "flood" in r and "flood" in ref:
+            row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
+                                                 - np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])).max())
+            row["flood_max"] = float(ref["flood"]["area_water"].max())
+        extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
     _charts(out, data)
-    (out / "metrics.json").write_text(json.dumps({"runs": table + skipped, "findings": checks}, indent=1,
-                                                 default=float))
+    (out / "metrics.json").write_text(json.dumps({"runs": table + skipped, "findings": checks, "extent": extent},
+                                                 indent=1, default=float))
     for row in table:
         print(" ".join(f"{k}={val:.4g}" if isinstance(val, float) else f"{k}={val}" for k, val in row.items()))
     for m in skipped:
         print(f"case {m['case']} {m['variant']} dx = {m['dx']:g}: {m['not_run']}")
+    for e in extent:
+        print(f"extent: case {e['case']} {e['variant']} dx = {e['dx']:g}: width {e['width']:g} m, air to "
+              f"{e['air_top']:g} m against {e['reference'][0]:g} m, {e['reference'][1]:g} m, to t = {e['t_end']:.1f} s: "
+              f"heel differs by at most {e['heel_diff_max_deg']:.2f} deg (of {e['heel_abs_max_deg']:.1f})"
+              + (f", the flood by {e['flood_diff_max']:.2f} m^2 (of {e['flood_max']:.1f})" if "flood_max" in e else ""))
     for key, fs in checks.items():
         for f in fs:
             mark = {True: "holds", False: "DOES NOT HOLD", None: "n/a"}[f["holds"]]
             print(f"finding ({f['id']}) {key}: {mark}: {f['measured']}  [{f['finding']}]")
-    return {"runs": table + skipped, "findings": checks}
+    return {"runs": table + skipped, "findings": checks, "extent": extent}
+
+
+def _given(value, default):
+    return None if value == default else value
 
 
 def _needs_run(d: Path) -> bool:

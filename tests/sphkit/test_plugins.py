@@ -7,7 +7,6 @@ import numpy as np
 import pluggy
 import pytest
 
-import sphkit
 from sphkit import plugins
 from sphkit.hookspecs import hookimpl
 from sphkit.interfaces import Kernel
