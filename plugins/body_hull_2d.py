@@ -77,7 +77,8 @@ class HullSection2D(RigidMotion2D):
     depth: float = Field(8.5, gt=0, description="D, keel to deck [m]")
     draught: float = Field(4.2, gt=0, description="d, the intact draught: the keel at waterline - d [m]")
     bilge_radius: float = Field(2.0, ge=0, description="radius of the bilge arcs [m] (not printed in the paper)")
-    plating_layers: int = Field(4, ge=1, le=12, description="plating thickness in particle rows (dx each)")
+    plating_layers: int = Field(3, ge=1, le=12, description="plating thickness in particle rows (dx each; the "
+                                                          "paper: 3)")
     water_density: float = Field(1000.0, gt=0, description="rho_w of the intact equilibrium [kg/m^3]")
     gyration_radius: float = Field(5.6, gt=0, description="k, the roll radius of gyration about G [m] "
                                                           "(I = M k^2; 5.6 m = 0.35 B)")

@@ -153,7 +153,7 @@ def first_max_heel(t, heel, drop=0.5):
 
 
 def _at(t, y, when):
-    return float(np.interp(when, t, y)) if len(t) and t[-1] >= when - 1e-9 else float("nan")
+    return float(np.interp(when, t, y)) if len(t) and t[-1] >= when - 0.05 else float("nan")  # a sample apart
 
 
 def metrics(d: Path, case: str) -> dict:
@@ -456,23 +456,27 @@ def _charts(out: Path, data: dict):
             fig.tight_layout()
             fig.savefig(out / f"fig21_22_openings_{tag}.png", dpi=110)
             plt.close(fig)
-        _snapshots(out, v, dx, [c for c in ("1", "2") if c in runs], tag)
+        for name, cs, times in (("fig10_snapshots", ("1", "2"), SNAPSHOT_TIMES),
+                                ("fig14_pocket", ("2",), (12.0, 13.0, 14.0, 15.0)),
+                                ("fig15_deck_openings", ("6", "5", "4", "3"), (5.0, 7.0)),
+                                ("fig20_openings", ("4", "7"), (3.0, 6.0))):
+            _snapshots(out, v, dx, [c for c in cs if c in runs], times, f"{name}_{tag}.png")
 
 
-def _snapshots(out: Path, variant, dx, cases, tag):
-    """Fig. 10: the particles coloured by speed at 4, 5, 6 and 10 s, one row per case, from the nearest VTU."""
+def _snapshots(out: Path, variant, dx, cases, times, filename):
+    """The particles coloured by speed at ``times``, one row per case, from the nearest VTU snapshot (Figs 10, 14,
+    15, 20; the paper's Fig. 15 is at 5.1 and 7.2 s, the snapshots here every 0.5 s)."""
     if not cases:
         return
     import matplotlib.pyplot as plt
     import meshio
 
-    fig, axs = plt.subplots(len(cases), len(SNAPSHOT_TIMES), figsize=(4.2 * len(SNAPSHOT_TIMES), 3.2 * len(cases)),
-                            squeeze=False)
+    fig, axs = plt.subplots(len(cases), len(times), figsize=(4.2 * len(times), 3.2 * len(cases)), squeeze=False)
     sc = None
     for row, c in enumerate(cases):
         d = run_dir(out, variant, dx, c)
         snaps = _pvd(d / "particles.pvd")
-        for col, when in enumerate(SNAPSHOT_TIMES):
+        for col, when in enumerate(times):
             ax = axs[row, col]
             ax.set_title(f"case {c}, t = {when:g} s")
             ax.set_aspect("equal")
@@ -491,7 +495,7 @@ def _snapshots(out: Path, variant, dx, cases, tag):
             ax.scatter(pts[kind == 2, 0], pts[kind == 2, 1], c="k", s=0.4 * (dx / 0.1), rasterized=True)
     if sc is not None:
         fig.colorbar(sc, ax=axs, shrink=0.8, label="|v| [m/s]")
-    fig.savefig(out / f"fig10_snapshots_{tag}.png", dpi=110)
+    fig.savefig(out / filename, dpi=110)
     plt.close(fig)
 
 

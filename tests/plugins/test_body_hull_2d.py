@@ -31,12 +31,12 @@ def test_plating_rows_and_openings_resolved_on_the_lattice():
     assert w["side"] == pytest.approx(4.0) and w["deck0"] == pytest.approx(1.0)
     assert w["deck1"] == pytest.approx(0.6)  # 2.5 columns round to 3: the width the particles have
     pts = h.make_particles(dx, 3)
-    # the bottom plating: 4 rows between keel and hold, spacing dx, no particle in the hold
+    # the bottom plating: 3 rows between keel and hold, spacing dx, no particle in the hold
     mid = np.abs(pts[:, 0] - 35.1) < 1e-9
-    assert np.allclose(np.sort(pts[mid, 1])[:4], -4.2 + dx * (np.arange(4) + 0.5))
+    assert np.allclose(np.sort(pts[mid, 1])[:3], -4.2 + dx * (np.arange(3) + 0.5))
     assert not (_inside(h.hold(dx), pts)).any()
     # the broadside opening: no plating on the left side between z = -2 and 2
-    left = pts[:, 0] < 27.0 + 4 * dx
+    left = pts[:, 0] < 27.0 + 3 * dx
     assert not (left & (np.abs(pts[:, 1]) < 2.0 - 1e-9)).any() and (left & (pts[:, 1] > 2.0)).any()
 
 
