@@ -183,9 +183,14 @@ def metrics(d: Path, case: str) -> dict:
                 v = np.nan_to_num(f[col], nan=0.0)
                 row[f"peak_{col}"] = float(v.max())
                 row[f"t_peak_{col}"] = float(tf[int(np.argmax(v))])
-        if "pocket_area" in f:
-            big = np.flatnonzero(f["pocket_area"] >= 1.0)
-            row["t_pocket"] = float(tf[big[0]]) if len(big) else float("nan")
+        if "pocket_area" in f:  # a pocket of >= 1 m^2 that lasts 1 s (a bubble cut off for an instant is not one)
+            big = f["pocket_area"] >= 1.0
+            row["t_pocket"] = float("nan")
+            for k in np.flatnonzero(big):
+                last = tf <= tf[k] + 1.0
+                if tf[k] + 1.0 <= tf[-1] and big[k:][last[k:]].all():
+                    row["t_pocket"] = float(tf[k])
+                    break
             row["pocket_area_end"] = float(f["pocket_area"][-1])
     return row
 
@@ -217,12 +222,17 @@ def findings(rows: dict) -> list[dict]:
             dz = np.abs(np.interp(tt, b2["time"], b2["z"]) - np.interp(tt, b1["time"], b1["z"])).max()
             h1, h2 = rows["1"][0]["heel_max1"], rows["2"][0]["heel_max1"]
             lo1, lo2 = rows["1"][0]["heel_min_after"], rows["2"][0]["heel_min_after"]
+            t_end = min(b1["time"][-1], b2["time"][-1])
+            ta = np.linspace(t1, t_end, 200)
+            a1 = np.abs(np.interp(ta, b1["time"], heel_deg(b1))).max()
+            a2 = np.abs(np.interp(ta, b2["time"], heel_deg(b2))).max()
             out.append({"id": "b", "finding": "air changes neither heel nor barycentre before the first maximum heel, "
                                               "and reduces the heel after it (Figs 11-12)",
                         "measured": f"before t = {t1:.2f} s: max |heel difference| {dh:.2f} deg, max |z_G difference| "
-                                    f"{dz:.3f} m; first maximum {h1:.1f} (no air) vs {h2:.1f} deg (air); the heel to "
-                                    f"the other side after it {lo1:.1f} vs {lo2:.1f} deg",
-                        "holds": bool(dh < 0.25 * abs(h1) and abs(lo2) < abs(lo1))})
+                                    f"{dz:.3f} m; first maximum {h1:.1f} (no air) vs {h2:.1f} deg (air); after it, the "
+                                    f"heel to the other side {lo1:.1f} vs {lo2:.1f} deg and the largest |heel| to "
+                                    f"t = {t_end:.1f} s {a1:.1f} vs {a2:.1f} deg",
+                        "holds": bool(dh < 0.25 * abs(h1) and a2 < a1)})
     sizes = [c for c in ("3", "4", "5", "6") if c in rows]
     if len(sizes) >= 3:
         pk = {c: rows[c][0].get("peak_v_air_deck0", float("nan")) for c in sizes}
@@ -263,8 +273,9 @@ def findings(rows: dict) -> list[dict]:
         tp = rows["2"][0].get("t_pocket", float("nan"))
         out.append({"id": "f", "finding": "an air pocket forms once the broadside opening is submerged (Fig. 14, "
                                           "t ~ 13-14 s)",
-                    "measured": f"first trapped pocket of >= 1 m^2 at t = {tp:.2f} s" if np.isfinite(tp)
-                    else "no trapped pocket of >= 1 m^2",
+                    "measured": f"a trapped pocket of >= 1 m^2 from t = {tp:.2f} s on (for 1 s at least); "
+                                f"{rows['2'][0]['pocket_area_end']:.2f} m^2 at the end" if np.isfinite(tp)
+                    else "no trapped pocket of >= 1 m^2 lasting 1 s",
                     "holds": bool(np.isfinite(tp))})
     return out
 
@@ -471,8 +482,8 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
     import matplotlib.pyplot as plt
     import meshio
 
-    fig, axs = plt.subplots(len(cases), len(times), figsize=(4.2 * len(times), 3.2 * len(cases)), squeeze=False)
-    sc = None
+    fig, axs = plt.subplots(len(cases), len(times), figsize=(4.2 * len(times), 4.2 * len(cases)), squeeze=False)
+    sc = sa = None
     for row, c in enumerate(cases):
         d = run_dir(out, variant, dx, c)
         snaps = _pvd(d / "particles.pvd")
@@ -481,7 +492,7 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
             ax.set_title(f"case {c}, t = {when:g} s")
             ax.set_aspect("equal")
             ax.set_xlim(CENTRE_X - 14, CENTRE_X + 12)
-            ax.set_ylim(-10, 8)
+            ax.set_ylim(-16, 8)
             if not snaps or snaps[-1][0] < when - 0.3:
                 continue
             t, f = min(snaps, key=lambda s: abs(s[0] - when))
@@ -489,12 +500,18 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
             pts, vel = m.points, m.point_data["velocity"]
             kind = m.point_data["kind"]
             speed = np.hypot(vel[:, 0], vel[:, 1])
-            fl = kind == 0
-            sc = ax.scatter(pts[fl, 0], pts[fl, 1], c=speed[fl], s=0.4 * (dx / 0.1), cmap="jet", vmin=0, vmax=6,
-                            rasterized=True)
-            ax.scatter(pts[kind == 2, 0], pts[kind == 2, 1], c="k", s=0.4 * (dx / 0.1), rasterized=True)
+            water = (kind == 0) & (m.point_data["phase"] == 0)  # the scenes' first phase is the water
+            air = (kind == 0) & ~water
+            sc = ax.scatter(pts[water, 0], pts[water, 1], c=speed[water], s=0.4 * (dx / 0.1), cmap="jet", vmin=0,
+                            vmax=6, rasterized=True)
+            if air.any():  # the air in grey, darker where faster (to 12 m/s)
+                sa = ax.scatter(pts[air, 0], pts[air, 1], c=speed[air], s=0.4 * (dx / 0.1), cmap="Greys", vmin=-2,
+                                vmax=12, rasterized=True)
+            ax.scatter(pts[kind == 2, 0], pts[kind == 2, 1], c="m", s=0.4 * (dx / 0.1), rasterized=True)
     if sc is not None:
-        fig.colorbar(sc, ax=axs, shrink=0.8, label="|v| [m/s]")
+        fig.colorbar(sc, ax=axs, shrink=0.8, label="water |v| [m/s]")
+    if sa is not None:
+        fig.colorbar(sa, ax=axs, shrink=0.8, label="air |v| [m/s]")
     fig.savefig(out / filename, dpi=110)
     plt.close(fig)
 
