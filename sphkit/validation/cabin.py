@@ -372,6 +372,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
         print(" ".join(f"{k}={val:.4g}" if isinstance(val, float) else f"{k}={val}" for k, val in row.items()))
     for m in skipped:
         print(f"case {m['case']} {m['variant']} dx = {m['dx']:g}: {m['not_run']}")
+    print(markdown_table(table))
     for e in extent:
         print(f"extent: case {e['case']} {e['variant']} dx = {e['dx']:g}: width {e['width']:g} m, air to "
               f"{e['air_top']:g} m against {e['reference'][0]:g} m, {e['reference'][1]:g} m, to t = {e['t_end']:.1f} s: "
@@ -382,6 +383,26 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
             mark = {True: "holds", False: "DOES NOT HOLD", None: "n/a"}[f["holds"]]
             print(f"finding ({f['id']}) {key}: {mark}: {f['measured']}  [{f['finding']}]")
     return {"runs": table + skipped, "findings": checks, "extent": extent}
+
+
+def markdown_table(table) -> str:
+    """The runs as the table of docs/validation.md."""
+    def f(v, fmt):
+        return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, fmt)
+
+    lines = ["| case | variant, dx | particles | steps | wall s | M p-s/s | first max heel (t) | heel to the other "
+             "side after it | dz_G at 6 s | water in hold 4 / 6 / 10 s | peak air out of deck openings | pocket from |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in table:
+        peaks = [f"{r[k]:.1f}" for k in sorted(r) if k.startswith("peak_v_air_deck")]
+        lines.append(
+            f"| {r['case']} ({r['what']}) | {r['variant']}, {r['dx']:g} m | {r['particles']} | {r['steps']} | "
+            f"{f(r['wall_s'], '.0f')} | {f((r['particle_steps_per_s'] or 0) / 1e6, '.2f')} | "
+            f"{f(r['heel_max1'], '.1f')} deg ({f(r['t_heel_max1'], '.2f')} s) | {f(r['heel_min_after'], '.1f')} deg | "
+            f"{f(r['dzG_t6'], '.2f')} m | {f(r.get('flood_t4'), '.1f')} / {f(r.get('flood_t6'), '.1f')} / "
+            f"{f(r.get('flood_t10'), '.1f')} m^2 | {', '.join(peaks) + ' m/s' if peaks else '-'} | "
+            f"{f(r.get('t_pocket'), '.2f')}{' s' if np.isfinite(r.get('t_pocket', float('nan'))) else ''} |")
+    return "\n".join(lines)
 
 
 def _given(value, default):
