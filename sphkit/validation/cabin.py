@@ -366,8 +366,12 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
         extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
     _charts(out, data)
-    (out / "metrics.json").write_text(json.dumps({"runs": table + skipped, "findings": checks, "extent": extent},
-                                                 indent=1, default=float))
+    # the extent studies keep their own file, so that the cases' metrics.json is not overwritten by them
+    name = "metrics.json" if extents == [(DEFAULT_WIDTH, DEFAULT_AIR_TOP)] else \
+        "metrics_extent_w{}_air{}.json".format("-".join(f"{w:g}" for w in (widths or [DEFAULT_WIDTH])),
+                                               "-".join(f"{a:g}" for a in (air_tops or [DEFAULT_AIR_TOP])))
+    (out / name).write_text(json.dumps({"runs": table + skipped, "findings": checks, "extent": extent},
+                                       indent=1, default=float))
     for row in table:
         print(" ".join(f"{k}={val:.4g}" if isinstance(val, float) else f"{k}={val}" for k, val in row.items()))
     for m in skipped:
