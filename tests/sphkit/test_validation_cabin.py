@@ -95,3 +95,14 @@ def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
     res = cabin.validate([0.4], ["1", "2"], ["riemann"], out=tmp_path, progress=False)
     f = {x["id"]: x for x in res["findings"]["riemann dx=0.4"]}
     assert f["a"]["holds"] is False and f["f"]["holds"] is False
+
+
+def test_two_widths_report_how_much_the_heel_changes(tmp_path, capsys):
+    root = tmp_path / "riemann" / "dx0.4"
+    _fake(root / "case1", 20.0, 4.0)
+    _fake(root / "case1-w100", 21.0, 4.0)  # 1 deg more at the first maximum
+    res = cabin.validate([0.4], ["1"], ["riemann"], out=tmp_path, progress=False, widths=[70.0, 100.0])
+    (e,) = res["extent"]
+    assert e["width"] == 100.0 and e["heel_diff_max_deg"] == pytest.approx(1.0, abs=0.02)
+    assert (tmp_path / "metrics_extent_w70-100_air8.json").exists() and not (tmp_path / "metrics.json").exists()
+    assert "width 100 m" in capsys.readouterr().out
