@@ -236,16 +236,18 @@ def findings(rows: dict) -> list[dict]:
     sizes = [c for c in ("3", "4", "5", "6") if c in rows]
     if len(sizes) >= 3:
         pk = {c: rows[c][0].get("peak_v_air_deck0", float("nan")) for c in sizes}
+        # the width the particles have (round(width / dx) columns), else the nominal one
+        width = {c: (rows[c][0].get("openings_resolved_m") or {}).get("deck0", OPENING_SIZE[c]) for c in sizes}
         order = sorted(sizes, key=lambda c: OPENING_SIZE[c])
         falls = all(pk[a] >= pk[b] for a, b in zip(order, order[1:]))
         big = [c for c in order if OPENING_SIZE[c] >= B_OPEN / 8]
-        prod = [pk[c] * OPENING_SIZE[c] for c in big]
+        prod = [pk[c] * width[c] for c in big]
         spread = (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
         out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ 1/size "
                                           "above b/8 (Fig. 16)",
                     "measured": "peak air velocity out of the deck opening: " + ", ".join(
-                        f"case {c} ({OPENING_SIZE[c]:g} m) {pk[c]:.2f} m/s" for c in order)
-                        + f"; peak x size from b/8 up spreads by a factor {spread:.2f}",
+                        f"case {c} ({OPENING_SIZE[c]:g} m, {width[c]:g} m as resolved) {pk[c]:.2f} m/s" for c in order)
+                        + f"; peak x resolved width from b/8 up spreads by a factor {spread:.2f}",
                     "holds": bool(falls and spread < 1.5)})
         t_max = [rows[c][0]["t_heel_max1"] for c in sizes]
         t0 = np.nanmin(t_max) if np.isfinite(t_max).any() else float("nan")
@@ -264,10 +266,12 @@ def findings(rows: dict) -> list[dict]:
     if have("4", "7"):
         v4 = rows["4"][0].get("peak_v_air_deck0", float("nan"))
         v7 = rows["7"][0].get("peak_v_air_deck1", float("nan"))  # the centre one of three
+        w4 = sum(v for k, v in (rows["4"][0].get("openings_resolved_m") or {}).items() if k.startswith("deck"))
+        w7 = sum(v for k, v in (rows["7"][0].get("openings_resolved_m") or {}).items() if k.startswith("deck"))
         out.append({"id": "e", "finding": "three openings give a smaller centre velocity than one of the same total "
                                           "width (Fig. 21)",
                     "measured": f"peak air velocity at the centre opening: one of b/4 {v4:.2f} m/s, the centre one of "
-                                f"three b/12 {v7:.2f} m/s",
+                                f"three b/12 {v7:.2f} m/s (total widths as resolved {w4:g} and {w7:g} m)",
                     "holds": bool(v7 < v4)})
     if have("2"):
         tp = rows["2"][0].get("t_pocket", float("nan"))
