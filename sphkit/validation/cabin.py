@@ -361,8 +361,15 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
         dh = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"]))
                     - np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()
         hmax = np.abs(heel_deg(ref["body"])).max()
+        t1 = data[(v, dx, c)][0]["t_heel_max1"]
+        t1 = t1 if np.isfinite(t1) else t_end
+        t_first = tt[tt <= t1]
+        dh1 = np.abs(np.interp(t_first, r["body"]["time"], heel_deg(r["body"]))
+                     - np.interp(t_first, ref["body"]["time"], heel_deg(ref["body"]))).max() if len(t_first) else 0.0
         row = {"case": c, "variant": v, "dx": dx, "reference": list(extents[0]), "width": width, "air_top": air_top,
-               "t_end": float(t_end), "heel_diff_max_deg": float(dh), "heel_abs_max_deg": float(hmax)}
+               "t_end": float(t_end), "heel_diff_max_deg": float(dh), "heel_abs_max_deg": float(hmax),
+               "t_heel_max1": float(t1), "heel_diff_to_max1_deg": float(dh1),
+               "heel_max1_deg": float(data[(v, dx, c)][0]["heel_max1"])}
         if "flood" in r and "flood" in ref:
             row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
                                                  - np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])).max())
@@ -384,7 +391,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     for e in extent:
         print(f"extent: case {e['case']} {e['variant']} dx = {e['dx']:g}: width {e['width']:g} m, air to "
               f"{e['air_top']:g} m against {e['reference'][0]:g} m, {e['reference'][1]:g} m, to t = {e['t_end']:.1f} s: "
-              f"heel differs by at most {e['heel_diff_max_deg']:.2f} deg (of {e['heel_abs_max_deg']:.1f})"
+              f"heel differs by at most {e['heel_diff_to_max1_deg']:.2f} deg to the first maximum ({e['heel_max1_deg']:.1f} "
+              f"deg at {e['t_heel_max1']:.2f} s), {e['heel_diff_max_deg']:.2f} deg to the end (of {e['heel_abs_max_deg']:.1f})"
               + (f", the flood by {e['flood_diff_max']:.2f} m^2 (of {e['flood_max']:.1f})" if "flood_max" in e else ""))
     for key, fs in checks.items():
         for f in fs:
@@ -460,15 +468,15 @@ def _charts(out: Path, data: dict):
         sizes = [c for c in ("2", "3", "4", "5", "6") if c in runs]
         if any(c in OPENING_SIZE for c in sizes):
             fig, axs = plt.subplots(1, 5, figsize=(21, 3.8))
-            for c in sizes:
+            for k, c in enumerate(sizes):
                 b, f = runs[c]["body"], runs[c]["flood"]
-                lab = f"case {c} ({CASES[c][2]})"
-                axs[0].plot(b["time"], heel_deg(b), label=lab)
-                axs[1].plot(f["t"], f["area_water"], label=lab)
-                axs[2].plot(b["time"], b["vx"], label=lab)
-                axs[3].plot(b["time"], b["vz"], label=lab)
+                kw = {"label": f"case {c} ({CASES[c][2]})", "color": f"C{k}"}  # one colour per case in every panel
+                axs[0].plot(b["time"], heel_deg(b), **kw)
+                axs[1].plot(f["t"], f["area_water"], **kw)
+                axs[2].plot(b["time"], b["vx"], **kw)
+                axs[3].plot(b["time"], b["vz"], **kw)
                 if "v_air_deck0" in f:
-                    axs[4].plot(f["t"], f["v_air_deck0"], label=lab)
+                    axs[4].plot(f["t"], f["v_air_deck0"], lw=0.8, **kw)
             for ax, yl, ttl in zip(axs, ["heel [deg]", "water in the hold [m^2]", "v_x of G [m/s]", "v_z of G [m/s]",
                                          "air velocity out of the deck opening [m/s]"],
                                    ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"]):
