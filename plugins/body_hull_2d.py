@@ -9,8 +9,8 @@ The roll inertia from a radius of gyration, I = M k^2 (not printed; 0.35-0.40 B 
 The rigid motion and the fluid force are those of ``rigid-2d`` (Cao et al. Eqs 14-18 as corrected in
 docs/methods.md).
 
-An opening is cut as the lattice columns (or rows) of plating nearest to its centre, round(width / dx) of
-them: the width the particles resolve (``resolved_openings``) can differ from the width asked for.
+An opening is cut as the lattice columns (or rows) of plating nearest to its centre, width / dx of them rounded
+half up: the width the particles resolve (``resolved_openings``) can differ from the width asked for.
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ class HullSection2D(RigidMotion2D):
 
     def opening_cuts(self, dx):
         """(name, rectangle ((xmin, zmin), (xmax, zmax)), centre, outward normal, resolved width) of each opening:
-        the rectangle spans the plating and holds round(width / dx) lattice columns (rows) nearest the centre."""
+        the rectangle spans the plating and holds width / dx lattice columns (rows), rounded half up, nearest the centre."""
         t, e = self.thickness(dx), 1e-6 * dx
         xl, xr = self.center_x - self.breadth / 2, self.center_x + self.breadth / 2
         out = []

@@ -236,7 +236,7 @@ def findings(rows: dict) -> list[dict]:
     sizes = [c for c in ("3", "4", "5", "6") if c in rows]
     if len(sizes) >= 3:
         pk = {c: rows[c][0].get("peak_v_air_deck0", float("nan")) for c in sizes}
-        # the width the particles have (round(width / dx) columns), else the nominal one
+        # the width the particles have (width / dx columns, rounded half up), else the nominal one
         width = {c: (rows[c][0].get("openings_resolved_m") or {}).get("deck0", OPENING_SIZE[c]) for c in sizes}
         order = sorted(sizes, key=lambda c: OPENING_SIZE[c])
         falls = all(pk[a] >= pk[b] for a, b in zip(order, order[1:]))
