@@ -139,7 +139,8 @@ class HullSection2D(RigidMotion2D):
 
     def opening_cuts(self, dx):
         """(name, rectangle ((xmin, zmin), (xmax, zmax)), centre, outward normal, resolved width) of each opening:
-        the rectangle spans the plating and holds width / dx lattice columns (rows), rounded half up, nearest the centre."""
+        the rectangle spans the plating and holds the width / dx lattice columns (rows), rounded half up, nearest
+        the centre."""
         t, e = self.thickness(dx), 1e-6 * dx
         xl, xr = self.center_x - self.breadth / 2, self.center_x + self.breadth / 2
         out = []

@@ -243,8 +243,8 @@ def findings(rows: dict) -> list[dict]:
         big = [c for c in order if OPENING_SIZE[c] >= B_OPEN / 8]
         prod = [pk[c] * width[c] for c in big]
         spread = (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
-        out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ 1/size "
-                                          "above b/8 (Fig. 16)",
+        out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ "
+                                          "1/size above b/8 (Fig. 16)",
                     "measured": "peak air velocity out of the deck opening: " + ", ".join(
                         f"case {c} ({OPENING_SIZE[c]:g} m, {width[c]:g} m as resolved) {pk[c]:.2f} m/s" for c in order)
                         + f"; peak x resolved width from b/8 up spreads by a factor {spread:.2f}",
@@ -391,8 +391,9 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     for e in extent:
         print(f"extent: case {e['case']} {e['variant']} dx = {e['dx']:g}: width {e['width']:g} m, air to "
               f"{e['air_top']:g} m against {e['reference'][0]:g} m, {e['reference'][1]:g} m, to t = {e['t_end']:.1f} s: "
-              f"heel differs by at most {e['heel_diff_to_max1_deg']:.2f} deg to the first maximum ({e['heel_max1_deg']:.1f} "
-              f"deg at {e['t_heel_max1']:.2f} s), {e['heel_diff_max_deg']:.2f} deg to the end (of {e['heel_abs_max_deg']:.1f})"
+              f"heel differs by at most {e['heel_diff_to_max1_deg']:.2f} deg to the first maximum "
+              f"({e['heel_max1_deg']:.1f} deg at {e['t_heel_max1']:.2f} s), {e['heel_diff_max_deg']:.2f} deg to the end "
+              f"(of {e['heel_abs_max_deg']:.1f})"
               + (f", the flood by {e['flood_diff_max']:.2f} m^2 (of {e['flood_max']:.1f})" if "flood_max" in e else ""))
     for key, fs in checks.items():
         for f in fs:
