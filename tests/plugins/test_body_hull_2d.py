@@ -77,9 +77,8 @@ def test_the_hold_holds_only_what_a_block_puts_there(scene, air_in_hold):
 
 
 def test_body_frame_round_trip():
-    sc = load_scene("cabin-single", {"dx": 0.4})
-    s = sc.build()
-    b = s.bodies[0]
+    b = hull()
+    b.setup((0.0, -9.81), b.make_particles(0.4, 3))  # the state a scene's build sets up (no compilation needed)
     st = b._state
     st["X"][0] += [1.0, -0.5]
     st["th"][0, 0] = 0.3
