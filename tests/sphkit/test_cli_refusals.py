@@ -78,6 +78,10 @@ CASES = [
     ("resume-with-set", lambda t: ["run", "--resume", t, "--set", "dx=0.1"], "--set"),
     ("validate-set-wrong-type", lambda t: ["validate", "droplet", "--set", "checks.density=[1]", "--dry-run",
                                            "--out", t / "v"], "checks.density"),
+    ("cabin-unknown-case", lambda t: ["validate", "cabin", "--cases", "9", "--dry-run"], "allowed: 1, 2, 3"),
+    ("cabin-unknown-variant", lambda t: ["validate", "cabin", "--variants", "fast", "--dry-run"], "riemann, paper"),
+    ("cabin-takes-dx-not-resolution", lambda t: ["validate", "cabin", "--resolution", "20", "--dry-run"], "--dx"),
+    ("dx-only-for-the-cabin", lambda t: ["validate", "dam-break", "--dx", "0.2", "--dry-run"], "validate cabin"),
     ("unknown-kernel-did-you-mean", lambda t: ["run", "quickstart", "--set", "scheme.kernel=gausian", "--dry-run"],
      "renormalized-gaussian"),
 ]
