@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .body_rigid_2d import RigidMotion2D, _distance_to_outline, _polygon_inside
+from .body_rigid_2d import RigidMotion2D, _distance_to_outline, _polygon_inside, in_rectangles, outline_lattice
 
 Vec2 = tuple[float, float]
 
@@ -164,35 +164,27 @@ class HullSection2D(RigidMotion2D):
         return {name: w for name, _, _, _, w in self.opening_cuts(dx)}
 
     def _cut(self, pts, dx):
-        cut = np.zeros(len(pts), bool)
-        for _, (a, b), _, _, _ in self.opening_cuts(dx):
-            cut |= (pts[:, 0] >= a[0]) & (pts[:, 0] <= b[0]) & (pts[:, 1] >= a[1]) & (pts[:, 1] <= b[1])
-        return cut
+        return in_rectangles(pts, [rect for _, rect, _, _, _ in self.opening_cuts(dx)])
+
+    def _in_hold(self, pts, dx):
+        """Inside the hold and at least dx/2 from its faces (a fluid lattice that does not line up with the hull's
+        keeps at least dx/2 from the plating)."""
+        hold = self.hold(dx)
+        return _polygon_inside(pts, hold) & (_distance_to_outline(pts, hold) >= 0.5 * dx * (1 - 1e-6))
 
     def make_particles(self, dx, layers):
-        poly = self.outline()
-        lo, hi = poly.min(axis=0), poly.max(axis=0)
-        nx = int(np.ceil((hi[0] - lo[0]) / dx)) + 1
-        nz = int(np.ceil((hi[1] - lo[1]) / dx)) + 1
-        X, Z = np.meshgrid(lo[0] + dx * (np.arange(nx) + 0.5), lo[1] + dx * (np.arange(nz) + 0.5))
-        pts = np.column_stack([X.ravel(), Z.ravel()])
-        keep = _polygon_inside(pts, poly) & ~_polygon_inside(pts, self.hold(dx))
-        pts = pts[keep]
+        pts = outline_lattice(self.outline(), dx)
+        pts = pts[~_polygon_inside(pts, self.hold(dx))]
         return pts[~self._cut(pts, dx)]
 
     def contains(self, pts, dx=0.0):
-        """The plating and what lies within dx/2 outside it (a fluid lattice that does not line up with the
-        hull's keeps at least dx/2 from its faces), the openings excepted."""
-        clear = 0.5 * dx * (1 - 1e-6)
-        outer = _polygon_inside(pts, self.outline()) | (_distance_to_outline(pts, self.outline()) < clear)
-        hold = self.hold(dx)
-        inner = _polygon_inside(pts, hold) & (_distance_to_outline(pts, hold) >= clear)
-        return outer & ~inner & ~self._cut(pts, dx)
+        """The plating and what lies within dx/2 outside it, the hold's dx/2 next to it, the openings excepted."""
+        poly = self.outline()
+        outer = _polygon_inside(pts, poly) | (_distance_to_outline(pts, poly) < 0.5 * dx * (1 - 1e-6))
+        return outer & ~self._in_hold(pts, dx) & ~self._cut(pts, dx)
 
     def interior(self, pts, dx=0.0):
-        clear = 0.5 * dx * (1 - 1e-6)
-        hold = self.hold(dx)
-        return _polygon_inside(pts, hold) & (_distance_to_outline(pts, hold) >= clear) & ~self._cut(pts, dx)
+        return self._in_hold(pts, dx) & ~self._cut(pts, dx)
 
     def g_point(self):
         return np.asarray(self.cog, float) if self.cog is not None else np.array([self.center_x, self.waterline])

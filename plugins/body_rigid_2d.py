@@ -47,15 +47,21 @@ def _polygon_inside(pts, poly):
     return Path(poly).contains_points(pts)
 
 
-def shell_particles(poly, dx, layers):
-    """Lattice points (spacing dx, from the outline's lower-left corner) inside ``poly`` and less than
-    ``layers`` dx from its outline: a shell ``layers`` particles thick."""
+def outline_lattice(poly, dx):
+    """Lattice points (spacing dx, from the outline's lower-left corner) inside ``poly``: a body's own lattice."""
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     nx = int(np.ceil((hi[0] - lo[0]) / dx)) + 1
     nz = int(np.ceil((hi[1] - lo[1]) / dx)) + 1
     X, Z = np.meshgrid(lo[0] + dx * (np.arange(nx) + 0.5), lo[1] + dx * (np.arange(nz) + 0.5))
     pts = np.column_stack([X.ravel(), Z.ravel()])
-    return pts[_polygon_inside(pts, poly) & (_distance_to_outline(pts, poly) < layers * dx)]
+    return pts[_polygon_inside(pts, poly)]
+
+
+def shell_particles(poly, dx, layers):
+    """The points of :func:`outline_lattice` less than ``layers`` dx from the outline: a shell ``layers``
+    particles thick."""
+    pts = outline_lattice(poly, dx)
+    return pts[_distance_to_outline(pts, poly) < layers * dx]
 
 
 def in_rectangles(pts, rects):

@@ -244,21 +244,26 @@ class FrontObserver(_PhaseSampled):
         self._write(run.out / "front.csv", ["t", "x_front", "z_max"])
 
 
-def air_pockets(pos, volume, dx, link=1.5, min_particles=3):
-    """Connected regions of one (light) phase's particles: two particles are linked when closer than ``link``
-    dx (a water layer one particle thick separates them: 2 dx apart). Returns the areas (sum of m/rho) of
-    every region but the largest (the open air), largest first, counting regions of >= ``min_particles``."""
+def _regions(pos, link):
+    """(number, label per point) of the connected regions of ``pos``, two points linked when closer than ``link``."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     n = len(pos)
-    if n == 0:
-        return np.zeros(0)
-    pairs = cKDTree(pos).query_pairs(link * dx, output_type="ndarray")
+    pairs = cKDTree(pos).query_pairs(link, output_type="ndarray")
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else \
         coo_matrix((n, n))
-    k, label = connected_components(g, directed=False)
+    return connected_components(g, directed=False)
+
+
+def air_pockets(pos, volume, dx, link=1.5, min_particles=3):
+    """Connected regions of one (light) phase's particles: two particles are linked when closer than ``link``
+    dx (a water layer one particle thick separates them: 2 dx apart). Returns the areas (sum of m/rho) of
+    every region but the largest (the open air), largest first, counting regions of >= ``min_particles``."""
+    if len(pos) == 0:
+        return np.zeros(0)
+    k, label = _regions(pos, link * dx)
     counts = np.bincount(label, minlength=k)
     area = np.bincount(label, weights=volume, minlength=k)
     order = np.argsort(-counts)
@@ -300,17 +305,9 @@ def pocket_history(rows, min_area):
 def trapped_pockets(pos, volume, inside, dx, link=1.5):
     """Areas (largest first) of the connected regions of one phase's particles (linked closer than ``link`` dx)
     that lie wholly where ``inside`` is true (a hull's hold): regions cut off from every opening."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
-    n = len(pos)
-    if n == 0:
+    if len(pos) == 0:
         return np.zeros(0)
-    pairs = cKDTree(pos).query_pairs(link * dx, output_type="ndarray")
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else \
-        coo_matrix((n, n))
-    k, label = connected_components(g, directed=False)
+    k, label = _regions(pos, link * dx)
     outside = np.bincount(label, weights=(~inside).astype(float), minlength=k)
     area = np.bincount(label, weights=volume, minlength=k)
     return np.sort(area[outside == 0])[::-1]

@@ -386,14 +386,13 @@ class Scene(_Model):
         pts = self.lattice(d.min, d.max)
         phase = np.full(len(pts), -1, np.int64)
         bodies = self.make_bodies()
-        hold = np.zeros(len(pts), bool)  # lattice points in a body's hold: fluid only where a block names it
-        for b in bodies:
-            hold |= b.interior(pts, dx)
+        holds = [b.interior(pts, dx) for b in bodies]  # lattice points in a body's hold: fluid only where a block
+        hold = np.logical_or.reduce(holds) if holds else np.zeros(len(pts), bool)  # names that body
         for k, b in enumerate(self.blocks):
             if b.fill:
                 continue
             if b.body is not None:
-                m = (phase < 0) & bodies[b.body].interior(pts, dx)
+                m = (phase < 0) & holds[b.body]
                 if not m.any():
                     raise ValueError(f"blocks[{k}]: bodies[{b.body}] has no hold at dx = {dx} (a body without "
                                      f"an inside that is fluid domain)")

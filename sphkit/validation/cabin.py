@@ -457,14 +457,9 @@ def _charts(out: Path, data: dict):
                 axs[2].plot(b["time"], b["z"] - b["z"][0], label=lab)
                 if f is not None:
                     axs[3].plot(f["t"], f["area_water"], label=lab)
-            for ax, yl, ttl in zip(axs, ["heel [deg] (+: to the opening)", "x_G - x_G0 [m]", "z_G - z_G0 [m]",
-                                         "water in the hold [m^2]"], ["Fig. 11", "Fig. 12a", "Fig. 12b", "Fig. 13"]):
-                ax.set(xlabel="t [s]", ylabel=yl, title=f"{ttl}-like ({tag})")
-                ax.grid(alpha=0.3)
-            axs[0].legend(fontsize=8)
-            fig.tight_layout()
-            fig.savefig(out / f"fig11_13_air_{tag}.png", dpi=110)
-            plt.close(fig)
+            _finish(fig, axs, ["heel [deg] (+: to the opening)", "x_G - x_G0 [m]", "z_G - z_G0 [m]",
+                               "water in the hold [m^2]"], ["Fig. 11", "Fig. 12a", "Fig. 12b", "Fig. 13"], tag,
+                    out / f"fig11_13_air_{tag}.png", legend=8)
         # Figs 16-19: the deck opening's size
         sizes = [c for c in ("2", "3", "4", "5", "6") if c in runs]
         if any(c in OPENING_SIZE for c in sizes):
@@ -478,15 +473,10 @@ def _charts(out: Path, data: dict):
                 axs[3].plot(b["time"], b["vz"], **kw)
                 if "v_air_deck0" in f:
                     axs[4].plot(f["t"], f["v_air_deck0"], lw=0.8, **kw)
-            for ax, yl, ttl in zip(axs, ["heel [deg]", "water in the hold [m^2]", "v_x of G [m/s]", "v_z of G [m/s]",
-                                         "air velocity out of the deck opening [m/s]"],
-                                   ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"]):
-                ax.set(xlabel="t [s]", ylabel=yl, title=f"{ttl}-like ({tag})")
-                ax.grid(alpha=0.3)
-            axs[0].legend(fontsize=7)
-            fig.tight_layout()
-            fig.savefig(out / f"fig16_19_opening_size_{tag}.png", dpi=110)
-            plt.close(fig)
+            _finish(fig, axs, ["heel [deg]", "water in the hold [m^2]", "v_x of G [m/s]", "v_z of G [m/s]",
+                               "air velocity out of the deck opening [m/s]"],
+                    ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"], tag,
+                    out / f"fig16_19_opening_size_{tag}.png", legend=7)
         # Figs 21-22: one opening against three
         if "4" in runs and "7" in runs:
             fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
@@ -496,20 +486,29 @@ def _charts(out: Path, data: dict):
                 axs[1].plot(b["x"], b["z"], label=f"case {c}")
                 for col in [k for k in f if k.startswith("v_air_deck")]:
                     axs[2].plot(f["t"], f[col], label=f"case {c} {col[6:]}")
-            for ax, xl, yl, ttl in zip(axs, ["t [s]", "x_G [m]", "t [s]"], ["heel [deg]", "z_G [m]",
-                                                                             "air velocity out [m/s]"],
-                                       ["Fig. 22a", "Fig. 22b", "Fig. 21"]):
-                ax.set(xlabel=xl, ylabel=yl, title=f"{ttl}-like ({tag})")
-                ax.grid(alpha=0.3)
-                ax.legend(fontsize=7)
-            fig.tight_layout()
-            fig.savefig(out / f"fig21_22_openings_{tag}.png", dpi=110)
-            plt.close(fig)
+            _finish(fig, axs, ["heel [deg]", "z_G [m]", "air velocity out [m/s]"], ["Fig. 22a", "Fig. 22b", "Fig. 21"],
+                    tag, out / f"fig21_22_openings_{tag}.png", legend=7, xlabels=["t [s]", "x_G [m]", "t [s]"],
+                    every_legend=True)
         for name, cs, times in (("fig10_snapshots", ("1", "2"), SNAPSHOT_TIMES),
                                 ("fig14_pocket", ("2",), (12.0, 13.0, 14.0, 15.0)),
                                 ("fig15_deck_openings", ("6", "5", "4", "3"), (5.0, 7.0)),
                                 ("fig20_openings", ("4", "7"), (3.0, 6.0))):
             _snapshots(out, v, dx, [c for c in cs if c in runs], times, f"{name}_{tag}.png")
+
+
+def _finish(fig, axs, ylabels, titles, tag, path, legend, xlabels=None, every_legend=False):
+    """Label, title and grid each panel against t (or ``xlabels``), a legend in the first (or in every one), and
+    write the figure."""
+    import matplotlib.pyplot as plt
+
+    for k, (ax, yl, ttl) in enumerate(zip(axs, ylabels, titles)):
+        ax.set(xlabel=(xlabels or ["t [s]"] * len(axs))[k], ylabel=yl, title=f"{ttl}-like ({tag})")
+        ax.grid(alpha=0.3)
+        if every_legend or k == 0:
+            ax.legend(fontsize=legend)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _snapshots(out: Path, variant, dx, cases, times, filename):
