@@ -3,6 +3,13 @@ per-particle functions, the executor gives the ``prange`` loop over particles an
 the neighbour scan. Fusing happens here at build time: each call returns a new
 compiled loop with the plugin functions inlined, so swapping a plugin changes
 compiled code, never a branch in the loop.
+
+Both pair loops find a particle's neighbours first: a scan of the candidate cells writes each
+candidate's index, r_ij and r^2 into a buffer and advances the count by the cut-off test as a
+number (no branch), then the terms run over the buffer. About half the candidates lie outside
+the support; on a lattice the branch on that test predicts perfectly, in a developed flow it is a
+coin toss, and the branching loop spent 1.33x as much per pair in the developed dam break as on
+the lattice (``python -m benchmarks.developed_flow``, docs/performance.md).
 """
 
 from __future__ import annotations
@@ -12,7 +19,7 @@ import numpy as np
 
 from numba import prange
 
-from .jit import pjit
+from .jit import jit, pjit
 from .particles import BODY, FLUID, WALL
 
 
@@ -27,6 +34,20 @@ ALL_KINDS = (FLUID, WALL, BODY)
 _ALL_KINDS = kind_mask(*ALL_KINDS)
 
 
+
+@jit
+def _max_count(start):
+    """The most particles in one cell of a grid's ``start`` offsets."""
+    most = 0
+    for c in range(start.shape[0] - 1):
+        most = max(most, start[c + 1] - start[c])
+    return most
+
+
+#: the gather loop's particles are dealt out in this many chunks (each with its own neighbour buffers)
+_CHUNKS = 128
+
+
 def make_interaction(pair, finalize, targets: int, sources: int, include_self: bool = False):
     """A loop over particles i of kind in ``targets``; for each, sum ``pair(i, j, rx, rz, r, d)``
     over neighbours j of kind in ``sources`` within the grid radius, then ``finalize(i, s0, s1, s2, d)``.
@@ -37,42 +58,51 @@ def make_interaction(pair, finalize, targets: int, sources: int, include_self: b
     @pjit
     def run(d, g):
         n = d.pos.shape[0]
-        for i in prange(n):
-            if not ((tmask >> d.kind[i]) & 1):
-                continue
-            xi = d.pos[i, 0]
-            zi = d.pos[i, 1]
-            ci = g.cell[i]
-            cz0 = ci // g.ncx
-            cx0 = ci - cz0 * g.ncx
-            lo_x = max(cx0 - g.reach, 0)
-            hi_x = min(cx0 + g.reach, g.ncx - 1)
-            s0 = 0.0
-            s1 = 0.0
-            s2 = 0.0
-            for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
-                row = cz * g.ncx
-                for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
-                    j = g.order[k]
-                    if not any_source and not ((smask >> d.kind[j]) & 1):
-                        continue
-                    if j == i:
-                        if self_too:
-                            a0, a1, a2 = pair(i, j, 0.0, 0.0, 0.0, d)
-                            s0 += a0
-                            s1 += a1
-                            s2 += a2
-                        continue
-                    rx = xi - d.pos[j, 0]
-                    rz = zi - d.pos[j, 1]
-                    r2 = rx * rx + rz * rz
-                    if r2 >= g.r2max or r2 == 0.0:
-                        continue
-                    a0, a1, a2 = pair(i, j, rx, rz, np.sqrt(r2), d)
+        cap = (2 * g.reach + 1) ** 2 * _max_count(g.start)  # candidates of one particle, at most
+        chunk = (n + _CHUNKS - 1) // _CHUNKS
+        for t in prange(_CHUNKS):
+            # the neighbours of one particle first, then the terms in a loop free of the cut-off branch
+            nbr = np.empty(cap, np.int64)
+            nrx = np.empty(cap)
+            nrz = np.empty(cap)
+            nr2 = np.empty(cap)
+            for i in range(t * chunk, min(n, t * chunk + chunk)):
+                if not ((tmask >> d.kind[i]) & 1):
+                    continue
+                xi = d.pos[i, 0]
+                zi = d.pos[i, 1]
+                ci = g.cell[i]
+                cz0 = ci // g.ncx
+                cx0 = ci - cz0 * g.ncx
+                lo_x = max(cx0 - g.reach, 0)
+                hi_x = min(cx0 + g.reach, g.ncx - 1)
+                m = 0
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
+                    row = cz * g.ncx
+                    for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
+                        j = g.order[k]
+                        if not any_source and not ((smask >> d.kind[j]) & 1):
+                            continue  # kinds come in patches (a wall's rows): a branch that predicts well
+                        rx = xi - d.pos[j, 0]
+                        rz = zi - d.pos[j, 1]
+                        r2 = rx * rx + rz * rz
+                        nbr[m] = j
+                        nrx[m] = rx
+                        nrz[m] = rz
+                        nr2[m] = r2
+                        # the cut-off without a branch; a coincident pair (r = 0) is skipped, the pair i == i
+                        # kept with include_self
+                        m += (r2 < g.r2max) & (((j != i) & (r2 > 0.0)) | ((j == i) & self_too))
+                for q in range(m):
+                    j = nbr[q]
+                    a0, a1, a2 = pair(i, j, nrx[q], nrz[q], np.sqrt(nr2[q]), d)
                     s0 += a0
                     s1 += a1
                     s2 += a2
-            finalize(i, s0, s1, s2, d)
+                finalize(i, s0, s1, s2, d)
 
     return run
 
@@ -117,9 +147,16 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
         ncx = g.ncx
         ncz = g.ncz
         nb = (ncz + reach - 1) // reach
+        cap = (reach + 1) * (2 * reach + 1) * _max_count(g.start)  # candidates of one particle, at most
         for parity in range(2):
             nbp = (nb - parity + 1) // 2
             for slot in prange(nt):  # band b goes to slot b % nt: balanced where fluid fills only part
+                # the neighbours of one particle, found first: the pair terms then run in a loop with no
+                # unpredictable branch (in a disordered flow the cut-off test is a coin toss per candidate)
+                nbr = np.empty(cap, np.int64)
+                nrx = np.empty(cap)
+                nrz = np.empty(cap)
+                nr2 = np.empty(cap)
                 for b in range(slot, nbp, nt):
                     band = 2 * b + parity
                     for cz in range(band * reach, min(band * reach + reach, ncz)):
@@ -135,9 +172,7 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
                                     continue
                                 xa = d.pos[a, 0]
                                 za = d.pos[a, 1]
-                                s0 = 0.0
-                                s1 = 0.0
-                                s2 = 0.0
+                                m = 0
                                 for dz in range(reach + 1):
                                     rowz = cz + dz
                                     if rowz >= ncz:
@@ -146,36 +181,49 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
                                     k0 = ka + 1 if dz == 0 else g.start[row + lo_x]
                                     for kb in range(k0, g.start[row + hi_x + 1]):
                                         b2 = g.order[kb]
-                                        tb = (tmask >> d.kind[b2]) & 1
-                                        sb = any_source or ((smask >> d.kind[b2]) & 1)
-                                        use_a = ta and sb
-                                        use_b = tb and sa
-                                        if not (use_a or use_b):
-                                            continue
                                         rx = xa - d.pos[b2, 0]
                                         rz = za - d.pos[b2, 1]
                                         r2 = rx * rx + rz * rz
-                                        if r2 >= g.r2max or r2 == 0.0:
-                                            continue
-                                        r = np.sqrt(r2)
-                                        if use_a and use_b:
-                                            a0, a1, a2, b0, b1, b3 = pair_both(a, b2, rx, rz, r, d)
-                                            s0 += a0
-                                            s1 += a1
-                                            s2 += a2
-                                            sums[b2, 0] += b0
-                                            sums[b2, 1] += b1
-                                            sums[b2, 2] += b3
-                                        elif use_a:
-                                            a0, a1, a2 = pair(a, b2, rx, rz, r, d)
-                                            s0 += a0
-                                            s1 += a1
-                                            s2 += a2
+                                        nbr[m] = b2
+                                        nrx[m] = rx
+                                        nrz[m] = rz
+                                        nr2[m] = r2
+                                        if any_source:
+                                            m += (r2 < g.r2max) & (r2 > 0.0)
                                         else:
-                                            b0, b1, b3 = pair(b2, a, -rx, -rz, r, d)
-                                            sums[b2, 0] += b0
-                                            sums[b2, 1] += b1
-                                            sums[b2, 2] += b3
+                                            tb = (tmask >> d.kind[b2]) & 1
+                                            sb = (smask >> d.kind[b2]) & 1
+                                            m += (r2 < g.r2max) & (r2 > 0.0) & (((ta & sb) | (tb & sa)) != 0)
+                                s0 = 0.0
+                                s1 = 0.0
+                                s2 = 0.0
+                                for q in range(m):
+                                    b2 = nbr[q]
+                                    rx = nrx[q]
+                                    rz = nrz[q]
+                                    r = np.sqrt(nr2[q])
+                                    tb = (tmask >> d.kind[b2]) & 1
+                                    sb = any_source or ((smask >> d.kind[b2]) & 1)
+                                    use_a = ta and sb
+                                    use_b = tb and sa
+                                    if use_a and use_b:
+                                        a0, a1, a2, b0, b1, b3 = pair_both(a, b2, rx, rz, r, d)
+                                        s0 += a0
+                                        s1 += a1
+                                        s2 += a2
+                                        sums[b2, 0] += b0
+                                        sums[b2, 1] += b1
+                                        sums[b2, 2] += b3
+                                    elif use_a:
+                                        a0, a1, a2 = pair(a, b2, rx, rz, r, d)
+                                        s0 += a0
+                                        s1 += a1
+                                        s2 += a2
+                                    elif use_b:
+                                        b0, b1, b3 = pair(b2, a, -rx, -rz, r, d)
+                                        sums[b2, 0] += b0
+                                        sums[b2, 1] += b1
+                                        sums[b2, 2] += b3
                                 sums[a, 0] += s0
                                 sums[a, 1] += s1
                                 sums[a, 2] += s2
