@@ -38,22 +38,23 @@ class MonaghanArtificial(Viscosity):
             raise ValueError("monaghan-artificial with nu needs the reference sound speed")
         return self.alpha_from_nu(self.nu, h, c_ref)
 
-    def make_pair(self, h, c_ref=None):
-        ah, eps2 = self.alpha_for(h, c_ref) * h, (0.01 * h) ** 2
+    def make_pair(self, h, c_ref=None, real=np.float64):
+        ah, eps2 = real(self.alpha_for(h, c_ref) * h), real((0.01 * h) ** 2)  # real: the rates pass's float type
+        zero = real(0.0)
         switched = self.approaching_only
 
         @jit
         def visc(dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j):
             vr = dvx * rx + dvz * rz
-            if switched and vr >= 0.0:
-                return 0.0, 0.0
+            if switched and vr >= zero:
+                return zero, zero
             s = ah * m_j * (c_i + c_j) * vr / ((rho_i + rho_j) * (r2 + eps2))  # Eq. 11
             return s * gwx, s * gwz
 
         return visc
 
     def make(self, ctx):
-        return rates_from_viscosity(self.make_pair(ctx.h, ctx.c_ref), self.walls == "free-slip", self.name)
+        return rates_from_viscosity(self.make_pair(ctx.h, ctx.c_ref, ctx.real), self.walls == "free-slip", self.name)
 
     def accel_np(self, h, dvx, dvz, rx, rz, r2, gwx, gwz, rho_i, rho_j, c_i, c_j, m_i, m_j, c_ref=None):
         vr = dvx * rx + dvz * rz

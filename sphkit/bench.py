@@ -40,27 +40,73 @@ def _count_pairs():
     return count
 
 
+#: the developed flow the "developed" case restarts from: the multi-phase dam break at this h_w/dx and t*,
+#: run once by the paper's scheme without its filter (the variant that survives the impact) at cfl 0.2
+DEVELOPED = {"resolution": 40, "tstar": 3.0, "overrides": {"scheme.filter": "none", "cfl": 0.2}}
+
+
+def default_cache() -> Path:
+    """Where the developed state is kept: $SPHKIT_BENCH_CACHE, else out/bench-cache."""
+    import os
+
+    return Path(os.environ.get("SPHKIT_BENCH_CACHE", "out/bench-cache"))
+
+
+def developed_state(cache=None, resolution=None, tstar=None, progress=True) -> dict:
+    """The developed flow's state (a checkpoint): read from ``cache``, or made by running the scene once."""
+    from .runner import read_checkpoint, write_checkpoint
+    from .scene import load_scene
+    from .validation.dam_break import T_SCALE
+
+    res = int(resolution or DEVELOPED["resolution"])
+    tstar = float(tstar or DEVELOPED["tstar"])
+    path = Path(cache or default_cache()) / f"dam-break-multi-h{res}-t{tstar:g}.npz"
+    if path.exists():
+        return read_checkpoint(path)
+    scene = load_scene("dam-break", {"dx": H_W / res, **DEVELOPED["overrides"]})
+    solver = scene.build()
+    n = solver.n_steps(tstar * T_SCALE)
+    p = solver.particles
+    print(f"   making the developed state once ({path}): the multi-phase dam break without filter at h_w/dx = "
+          f"{res} to t* = {tstar:g}, {p.n} particles x {n} steps = {p.n * n:.3g} particle-steps", flush=True)
+    t0 = time.perf_counter()
+    for k in range(n):
+        solver.step()
+        if k % 200 == 0:
+            solver.check()
+        if progress and (k + 1) % max(1, n // 10) == 0:
+            print(f"   {k + 1}/{n} steps, {time.perf_counter() - t0:.0f} s", flush=True)
+    write_checkpoint(path, solver, {"tstar": tstar, "resolution": res})
+    return read_checkpoint(path)
+
+
 def cases(quick=False):
-    """(label, scene name, overrides) of the standard benchmark scenes."""
+    """(label, scene name, overrides[, developed]) of the standard benchmark scenes; ``developed``: restart
+    from :func:`developed_state` (the same scene's particles)."""
     if quick:
         return [("dam-break multi h_w/dx=20", "dam-break", {"dx": H_W / 20}),
                 ("dam-break single h_w/dx=20", "dam-break-single", {"dx": H_W / 20})]
     from .validation.dam_break import RIEMANN
 
-    out = [("dam-break multi h_w/dx=60", "dam-break", {"dx": H_W / 60}),
+    dev = DEVELOPED["resolution"]
+    out = [(f"dam-break multi h_w/dx={dev} lattice", "dam-break", {"dx": H_W / dev}),
+           (f"dam-break multi h_w/dx={dev} developed t*={DEVELOPED['tstar']:g}", "dam-break", {"dx": H_W / dev},
+            True),
+           ("dam-break multi h_w/dx=60", "dam-break", {"dx": H_W / 60}),
            ("dam-break multi h_w/dx=120", "dam-break", {"dx": H_W / 120}),
+           ("dam-break multi h_w/dx=120 float32", "dam-break", {"dx": H_W / 120, "scheme.precision": "float32"}),
            ("dam-break multi-riemann h_w/dx=120", "dam-break", {"dx": H_W / 120, **RIEMANN}),
            ("dam-break single h_w/dx=120", "dam-break-single", {"dx": H_W / 120}),
            ("sinking box multi l/50", "sinking-box", {"dx": 1.0 / 50}),
            ("single-phase Wendland C2 h=1.4dx verlet ~80k", "dam-break-single",
             {"dx": H_W / 190, "scheme.kernel": {"name": "wendland-c2", "h_over_dx": 1.4},
              "scheme.integrator": "verlet", "scheme.filter": "none"})]
-    for res in (20, 40, 80, 160, 240):  # scaling: ~7k to ~1M particles (multi-phase: the tank is full)
+    for res in (20, 80, 160, 240):  # scaling: ~7k to ~1M particles (multi-phase: the tank is full; 40 above)
         out.append((f"scaling multi h_w/dx={res}", "dam-break", {"dx": H_W / res}))
     return out
 
 
-def run_case(label, name, over, steps, warmup, handfused=False):
+def run_case(label, name, over, steps, warmup, handfused=False, state=None):
     from .scene import load_scene
 
     t0 = time.perf_counter()
@@ -68,6 +114,11 @@ def run_case(label, name, over, steps, warmup, handfused=False):
     solver = scene.build()
     build = time.perf_counter() - t0
     p = solver.particles
+    if state is not None:  # positions, velocities and densities of a developed flow
+        p.load(state["particles"])
+        solver.time = float(state["time"])
+        solver.sort()
+        solver.evaluate()
     for _ in range(warmup):
         solver.step()
     solver.apply_filter()  # compile the filter and the health scan before timing
@@ -134,25 +185,41 @@ def _particles(name, over):
     return p.n
 
 
-def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None):
+def bench(quick=False, steps=None, warmup=None, out="out/bench.json", only=None, cache=None):
     import numba
 
     steps = steps or (20 if quick else 200)
     warmup = warmup if warmup is not None else (3 if quick else 20)
     rows = []
-    for label, name, over in cases(quick):
+    for label, name, over, *developed in cases(quick):
         if only and only not in label:
             continue
         print(f"-- {label}", flush=True)
+        state = developed_state(cache) if developed and developed[0] else None
         # the same particle-steps budget for every case, at least 10 steps
         n_case = steps if quick else max(10, min(steps, int(2e7 / _particles(name, over))))
-        row = run_case(label, name, over, n_case, warmup, handfused="multi" in label and "scaling" not in label
-                       and "riemann" not in label)
+        row = run_case(label, name, over, n_case, warmup, state=state,
+                       handfused="multi" in label and "scaling" not in label and "riemann" not in label
+                       and "float32" not in label and state is None)
         rows.append(row)
         print(f"   {row['particles']:>8d} particles  {row['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  "
               f"{row['pair_interactions_per_s'] / 1e6:7.1f} M pairs/s  {row['neighbours_per_particle']:.1f} nb  "
               f"build {row['build_s']:.1f} s", flush=True)
         print("   ms/step: " + ", ".join(f"{k} {v:.2f}" for k, v in row["ms_per_step"].items()), flush=True)
+        lattice = [r for r in rows if r["case"] == label.split(" developed")[0] + " lattice"]
+        if state is not None and lattice:  # the rate per pair against the lattice's
+            lat = lattice[0]
+            row["rate_per_pair_over_lattice"] = (row["particle_steps_per_s"] * row["neighbours_per_particle"]) / (
+                lat["particle_steps_per_s"] * lat["neighbours_per_particle"])
+            print(f"   developed / lattice: {row['particle_steps_per_s'] / lat['particle_steps_per_s']:.3f} "
+                  f"particle-steps/s, {row['neighbours_per_particle'] / lat['neighbours_per_particle']:.3f} pairs, "
+                  f"{row['rate_per_pair_over_lattice']:.3f} per pair", flush=True)
+        base = [r for r in rows if r["case"] == label.replace(" float32", "")]
+        if label.endswith(" float32") and base:  # the same case in float64, run just before
+            b = base[0]
+            row["rates_speedup_over_float64"] = b["ms_per_step"]["rates"] / row["ms_per_step"]["rates"]
+            print(f"   float32 / float64: rates pass {row['rates_speedup_over_float64']:.3f}x, whole step "
+                  f"{row['particle_steps_per_s'] / b['particle_steps_per_s']:.3f}x", flush=True)
         if "composed_over_handfused" in row:
             print(f"   composed / hand-fused fluid pass: {row['composed_over_handfused']:.3f} "
                   f"({row['fluid_pass_ms_composed']:.2f} vs {row['fluid_pass_ms_handfused']:.2f} ms)")

@@ -300,7 +300,7 @@ def cmd_bench(args) -> int:
         import numba
 
         numba.set_num_threads(args.threads)
-    bench(quick=args.quick, steps=args.steps, out=args.out, only=args.only)
+    bench(quick=args.quick, steps=args.steps, out=args.out, only=args.only, cache=args.cache)
     return 0
 
 
@@ -421,6 +421,8 @@ def _main(argv=None) -> int:
     b.add_argument("--threads", type=_threads)
     b.add_argument("--only", help="run the cases whose label contains this")
     b.add_argument("--out", default="out/bench.json")
+    b.add_argument("--cache", help="where the developed-flow state is kept (made there once when missing; "
+                   "default $SPHKIT_BENCH_CACHE or out/bench-cache)")
     b.set_defaults(fn=cmd_bench)
     w = sub.add_parser("sweep", help="run a matrix of cases on Dask (resumable), one table of results")
     w.add_argument("matrix", help="matrix file (.toml/.yaml): base scene or case, [set], [axes], [detectors]")

@@ -42,9 +42,12 @@ class BuildContext:
     dt: float = 0.0           #: the time step [s] (run value)
     box: tuple | None = None  #: (lo, hi) of the neighbour grid (run value)
     fields: tuple = ()        #: names of the extra per-particle fields, in column order of ``d.extra``
+    real: type = np.float64   #: the float type of the passes that follow the scheme's precision (the rates pass)
     w: object = field(default=None, repr=False, compare=False)            #: jitted W(r)
     dwdr: object = field(default=None, repr=False, compare=False)         #: jitted dW/dr(r)
     grad_factor: object = field(default=None, repr=False, compare=False)  #: jitted (dW/dr)/r of r^2
+    #: the same in ``real`` (the rates pass's; ``grad_factor`` itself where ``real`` is float64)
+    grad_factor_real: object = field(default=None, repr=False, compare=False)
 
     @property
     def c_ref(self) -> float:
@@ -62,12 +65,15 @@ class BuildContext:
     def compile_key(self) -> tuple:
         """What compiled code may depend on (not dt, cfl or box)."""
         return (float(self.dx), float(self.h), int(self.dim), tuple(map(float, self.gravity)),
-                tuple(e.cache_key() for e in self.phases), int(self.wall_phase), self.kernel.cache_key(), self.fields)
+                tuple(e.cache_key() for e in self.phases), int(self.wall_phase), self.kernel.cache_key(), self.fields,
+                np.dtype(self.real).name)
 
     def with_kernel_functions(self):
         """The same context with the kernel's compiled functions made for its h."""
         w, dwdr = self.kernel.make(self.h, self.dim)
-        return replace(self, w=w, dwdr=dwdr, grad_factor=self.kernel.make_gradient(self.h, self.dim))
+        grad = self.kernel.make_gradient(self.h, self.dim)
+        grad_real = grad if self.real is np.float64 else self.kernel.make_gradient(self.h, self.dim, self.real)
+        return replace(self, w=w, dwdr=dwdr, grad_factor=grad, grad_factor_real=grad_real)
 
 
 def smoothing_length(kernel, dx: float) -> float:
@@ -76,7 +82,8 @@ def smoothing_length(kernel, dx: float) -> float:
 
 
 def resolve(kernel, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None, present=None,
-            dim: int = 2, cfl: float = 0.1, dt: float | None = None, box=None, fields=()) -> BuildContext:
+            dim: int = 2, cfl: float = 0.1, dt: float | None = None, box=None, fields=(),
+            real=np.float64) -> BuildContext:
     """The context of a run. ``present``: indices of the phases that have fluid particles (they set the time
     step; default all). ``wall_phase`` defaults to the densest phase. ``dt`` defaults to :func:`time_step`."""
     phases = tuple(phases)
@@ -93,4 +100,5 @@ def resolve(kernel, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | N
     dt_run = float(dt) if dt is not None else time_step(h, c_max, gravity, cfl)
     return BuildContext(dx=float(dx), h=h, radius=float(kernel.support) * h, dim=int(dim),
                         gravity=tuple(map(float, gravity)), phases=phases, wall_phase=int(wall_phase), kernel=kernel,
-                        c0=c0, c_max=float(c_max), cfl=float(cfl), dt=dt_run, box=box, fields=tuple(fields))
+                        c0=c0, c_max=float(c_max), cfl=float(cfl), dt=dt_run, box=box, fields=tuple(fields),
+                        real=real)

@@ -143,14 +143,16 @@ class Kernel(Method):
         safe = np.where(r > 0, r, 1.0)
         return np.where(r > 0, self.dwdr_np(safe, h, dim) / safe, 0.0)
 
-    def make_gradient(self, h: float, dim: int = 2):
+    def make_gradient(self, h: float, dim: int = 2, real=np.float64):
         """Jitted ``F(r2) = (dW/dr)(r) / r`` for a fixed h (zero outside the support), r2 = r^2 > 0; from a
-        table when ``table_points`` > 0."""
+        table when ``table_points`` > 0. ``real``: the float type it returns (the scheme's precision; its
+        constants and table are of that type)."""
         if self.table_points:
-            return self._tabulated(h, dim)
-        sig2 = self.normalisation(dim) / h**dim / (h * h)  # (dW/dr)/r = sig/h^2 (df/dq)/q
-        inv_h2 = 1.0 / (h * h)
-        q2max = float(self.support) ** 2
+            return self._tabulated(h, dim, real)
+        sig2 = real(self.normalisation(dim) / h**dim / (h * h))  # (dW/dr)/r = sig/h^2 (df/dq)/q
+        inv_h2 = real(1.0 / (h * h))
+        q2max = real(float(self.support) ** 2)
+        zero = real(0.0)
         g = self.make_dshape_over_q()
         if g is None:
             _, df = self.make_shape()
@@ -164,8 +166,8 @@ class Kernel(Method):
         def grad_factor(r2):
             q2 = r2 * inv_h2
             if q2 >= q2max:
-                return 0.0
-            return sig2 * g(q2)
+                return zero
+            return real(sig2 * g(q2))
 
         return grad_factor
 
@@ -182,19 +184,21 @@ class Kernel(Method):
         tab[0] = self.grad_factor_np(r2[1] * 1e-12, h, dim)  # the limit r -> 0 (the reference is 0 at r = 0)
         return r2[1], tab
 
-    def _tabulated(self, h, dim):
+    def _tabulated(self, h, dim, real=np.float64):
         step, tab = self.gradient_table(h, dim)
-        inv_step = 1.0 / step
+        tab = tab.astype(real)
+        inv_step = real(1.0 / step)
         last = tab.shape[0] - 1
+        zero = real(0.0)
 
         @jit
         def grad_factor(r2):
             x = r2 * inv_step
             k = int(x)
             if k >= last:
-                return 0.0
+                return zero
             a = tab[k]
-            return a + (x - k) * (tab[k + 1] - a)
+            return a + (x - real(k)) * (tab[k + 1] - a)
 
         return grad_factor
 

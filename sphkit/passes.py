@@ -32,8 +32,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+from numba import prange
+
 from .executor import _ALL_KINDS, ALL_KINDS, kind_mask, make_interaction, make_particle_pass, make_symmetric_interaction
-from .jit import jit
+from .jit import jit, pjit
 from .particles import BODY, FLUID, WALL
 
 PAIR_FILTERS = ("all", "same-phase", "cross-phase")
@@ -56,6 +59,8 @@ class PassSpec:
     timer: str = "rates"               #: the timer the pass's wall time is charged to
     fresh: bool = False                #: a step pass that reads the evaluation state (pressures, wall states):
     #: the solver first brings it to the current positions (runs the evaluation passes before the rates)
+    follows_precision: bool = False    #: the pass runs in the scheme's precision (``scheme.precision``): its
+    #: pair terms read float copies of MIRRORED and get r_ij, r, grad W in that type; its sums stay float64
     finalize: Callable | None = field(default=None, compare=False)  #: the writer, when the spec owns it
 
     def __post_init__(self):
@@ -111,7 +116,9 @@ def _store_rates(i, s0, s1, s2, d):
 
 #: The rates pass: the three sums of every fluid particle are drho/dt and the acceleration (x, z).
 RATES = PassSpec("rates", "pair", targets=(FLUID,), sources=ALL_KINDS, order=30.0, symmetric=True,
-                 timer="rates", finalize=_store_rates)
+                 timer="rates", finalize=_store_rates, follows_precision=True)
+#: the particle arrays a pass that follows the scheme's precision reads from copies of that precision
+MIRRORED = ("vel", "rho", "p", "mass", "c")
 #: Per-particle pressure (or any state the pair passes read) before the wall pass.
 PRESSURE = PassSpec("pressure", "particle", targets=(FLUID,), order=10.0, timer="eos")
 #: The wall/body state from the fluid around it.
@@ -120,6 +127,17 @@ WALLS = PassSpec("walls", "pair", targets=(WALL, BODY), sources=(FLUID,), order=
 #: The fluid's force on each body particle, after the rates.
 REACTION = PassSpec("reaction", "pair", targets=(BODY,), sources=(FLUID,), order=40.0, symmetric=False,
                     gradient=False, timer="bodies")
+
+
+@pjit
+def _copy_mirrored(vel, rho, p, mass, c, vel_r, rho_r, p_r, mass_r, c_r):
+    for i in prange(rho.shape[0]):
+        vel_r[i, 0] = vel[i, 0]
+        vel_r[i, 1] = vel[i, 1]
+        rho_r[i] = rho[i]
+        p_r[i] = p[i]
+        mass_r[i] = mass[i]
+        c_r[i] = c[i]
 
 
 # --------------------------------------------------------------------------- fusing
@@ -193,42 +211,55 @@ def fuse_pairs(fns):
     return out
 
 
-def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor):
+def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor, real=np.float64):
     """The executor's ``pair(i, j, rx, rz, r, d)`` and ``pair_both`` around the fused terms: r^2 and the
-    kernel gradient computed once per pair and shared by every term (and by both directions)."""
+    kernel gradient computed once per pair and shared by every term (and by both directions). ``real``:
+    the float type of r_ij, r, r^2 and grad W handed to the terms (r_ij comes from float64 positions, so
+    a float32 r_ij loses nothing to the positions' size)."""
+    zero = real(0.0)
     if gradient:
         if include_self:
             @jit
             def factor(r2):
-                return grad_factor(r2) if r2 > 0.0 else 0.0
+                return grad_factor(r2) if r2 > zero else zero
         else:
             factor = grad_factor
 
         @jit
         def pair(i, j, rx, rz, r, d):
-            r2 = rx * rx + rz * rz
+            xr = real(rx)
+            zr = real(rz)
+            r2 = xr * xr + zr * zr
             f = factor(r2)
-            return fused(i, j, rx, rz, r, r2, f * rx, f * rz, d)
+            return fused(i, j, xr, zr, real(r), r2, f * xr, f * zr, d)
 
         @jit
         def pair_both(a, b, rx, rz, r, d):
-            r2 = rx * rx + rz * rz
+            xr = real(rx)
+            zr = real(rz)
+            rr = real(r)
+            r2 = xr * xr + zr * zr
             f = factor(r2)
-            gwx = f * rx
-            gwz = f * rz
-            a0, a1, a2 = fused(a, b, rx, rz, r, r2, gwx, gwz, d)
-            b0, b1, b2 = fused(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)
+            gwx = f * xr
+            gwz = f * zr
+            a0, a1, a2 = fused(a, b, xr, zr, rr, r2, gwx, gwz, d)
+            b0, b1, b2 = fused(b, a, -xr, -zr, rr, r2, -gwx, -gwz, d)
             return a0, a1, a2, b0, b1, b2
     else:
         @jit
         def pair(i, j, rx, rz, r, d):
-            return fused(i, j, rx, rz, r, rx * rx + rz * rz, 0.0, 0.0, d)
+            xr = real(rx)
+            zr = real(rz)
+            return fused(i, j, xr, zr, real(r), xr * xr + zr * zr, zero, zero, d)
 
         @jit
         def pair_both(a, b, rx, rz, r, d):
-            r2 = rx * rx + rz * rz
-            a0, a1, a2 = fused(a, b, rx, rz, r, r2, 0.0, 0.0, d)
-            b0, b1, b2 = fused(b, a, -rx, -rz, r, r2, 0.0, 0.0, d)
+            xr = real(rx)
+            zr = real(rz)
+            rr = real(r)
+            r2 = xr * xr + zr * zr
+            a0, a1, a2 = fused(a, b, xr, zr, rr, r2, zero, zero, d)
+            b0, b1, b2 = fused(b, a, -xr, -zr, rr, r2, zero, zero, d)
             return a0, a1, a2, b0, b1, b2
     return pair, pair_both
 
@@ -276,7 +307,7 @@ def build_passes(contributions, ctx) -> "Pipeline":
     built: dict[str, CompiledPass] = {}
     for spec in order:
         built[spec.name] = _compile_pass(spec, groups[spec.name], ctx, built)
-    return Pipeline([built[s.name] for s in order])
+    return Pipeline([built[s.name] for s in order], real=ctx.real)
 
 
 def _union(contribs, attr):
@@ -339,12 +370,14 @@ def _compile_pass(spec, contribs, ctx, built):
             inner(i, s0 + q0, s1 + q1, s2 + q2, d)
 
     fused = fuse_pairs(terms)
-    pair, pair_both = _with_geometry(fused, spec.gradient, spec.include_self, ctx.grad_factor)
+    real = ctx.real if spec.follows_precision else np.float64
+    grad = ctx.grad_factor_real if spec.follows_precision else ctx.grad_factor
+    pair, pair_both = _with_geometry(fused, spec.gradient, spec.include_self, grad, real)
     gather = make_interaction(pair, writer, tmask, smask, include_self=spec.include_self)
     run = (make_symmetric_interaction(pair, pair_both, writer, tmask, smask)
            if spec.symmetric and not spec.include_self else gather)
     if len(pure) != len(terms):  # what a later pass may call: the terms without side effects
-        pair = _with_geometry(fuse_pairs(pure), spec.gradient, spec.include_self, ctx.grad_factor)[0]
+        pair = _with_geometry(fuse_pairs(pure), spec.gradient, spec.include_self, grad, real)[0]
     return CompiledPass(spec, labels, run, gather=gather, pair=pair, **rw)
 
 
@@ -352,10 +385,23 @@ class Pipeline:
     """The ordered passes of one compiled scheme. ``evaluate(d, g, timers)`` runs the evaluation passes,
     ``after_step(step, d, g, timers)`` the step passes due after step number ``step``."""
 
-    def __init__(self, passes):
+    def __init__(self, passes, real=np.float64):
         self.passes = list(passes)
         self._by_name = {p.name: p for p in self.passes}
         self._step = [p for p in self.passes if p.spec.when == "step" and p.spec.every]
+        self.real = real
+        self._mirror = None  # the MIRRORED arrays in ``real`` (a pass that follows the precision reads them)
+
+    def data_for(self, p, d):
+        """The particle data pass ``p`` reads: ``d``, or for a pass that follows a reduced precision ``d``
+        with MIRRORED replaced by copies of that precision (refreshed now)."""
+        if not p.spec.follows_precision or self.real is np.float64:
+            return d
+        n = d.rho.shape[0]
+        if self._mirror is None or self._mirror[1].shape[0] != n:
+            self._mirror = tuple(np.empty(getattr(d, k).shape, self.real) for k in MIRRORED)
+        _copy_mirrored(d.vel, d.rho, d.p, d.mass, d.c, *self._mirror)
+        return d._replace(**dict(zip(MIRRORED, self._mirror)))
 
     def __getitem__(self, name) -> CompiledPass:
         try:
@@ -379,7 +425,7 @@ class Pipeline:
     def run(self, passes, d, g, timers=None):
         for p in passes:
             t0 = time.perf_counter()
-            p(d, g)
+            p(self.data_for(p, d), g)
             if timers is not None:
                 timers[p.spec.timer] += time.perf_counter() - t0
 

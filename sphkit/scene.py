@@ -203,6 +203,10 @@ class SchemeSpec(_Model):
     body_force: str | dict = Field(DEFAULTS["body_force"], description="a term (kind 'term') adding the body force")
     terms: list[str | dict] = Field(default_factory=list, description="extra terms (kind 'term'): density "
                                     "diffusion, surface tension, ... e.g. [{name = 'delta-antuono'}]")
+    precision: Literal["float64", "float32"] = Field(
+        "float64", description="float type of the rates pass's pair terms: 'float32' reads float32 copies of "
+        "velocity, density, pressure, mass and sound speed and gives the terms r_ij and grad W in float32 (from "
+        "float64 positions); sums, state and integration stay float64")
 
     @field_validator(*ROLES)
     @classmethod

@@ -33,6 +33,9 @@ DEFAULTS = dict(
 #: the roles whose methods contribute passes; within a pass, terms are summed in this order, then the extra terms
 PART_ROLES = ("formulation", "viscosity", "body_force", "boundary", "filter")
 
+#: the float type of the passes that follow the scheme's precision (the rates pass), by ``precision``
+PRECISIONS = {"float64": np.float64, "float32": np.float32}
+
 _CACHE: dict = {}
 
 
@@ -44,8 +47,12 @@ class Scheme:
     >>> s = Scheme(kernel="wendland-c2", terms=[{"name": "delta-antuono", "delta": 0.1}])
     """
 
-    def __init__(self, registry=None, terms=(), **methods):
+    def __init__(self, registry=None, terms=(), precision="float64", **methods):
         from .plugins import get_registry
+
+        if precision not in PRECISIONS:
+            raise ValueError(f"scheme.precision = {precision!r}; allowed: {', '.join(map(repr, PRECISIONS))}")
+        self.precision = precision
 
         unknown = set(methods) - set(ROLES)
         if unknown:
@@ -84,6 +91,7 @@ class Scheme:
     def describe(self) -> dict:
         out = {role: {"name": getattr(self, role).name, **getattr(self, role).model_dump()} for role in ROLES}
         out["terms"] = [{"name": t.name, **t.model_dump()} for t in self.terms]
+        out["precision"] = self.precision
         return out
 
     def methods(self) -> dict:
@@ -96,6 +104,8 @@ class Scheme:
         parts = [f"{r}={getattr(self, r).name!r}" for r in ROLES]
         if self.terms:
             parts.append(f"terms={[t.name for t in self.terms]!r}")
+        if self.precision != "float64":
+            parts.append(f"precision={self.precision!r}")
         return "Scheme(" + ", ".join(parts) + ")"
 
     # ------------------------------------------------------------------ compile
@@ -123,7 +133,8 @@ class Scheme:
         fl = particles.kind == FLUID
         present = np.unique(particles.phase[fl]).tolist() if fl.any() else None
         return resolve(self.kernel, phases, dx, gravity=gravity, wall_phase=wall_phase, present=present,
-                       dim=particles.dim, cfl=cfl, dt=dt, box=box, fields=self.extra_fields(bodies))
+                       dim=particles.dim, cfl=cfl, dt=dt, box=box, fields=self.extra_fields(bodies),
+                       real=PRECISIONS[self.precision])
 
     def build(self, particles, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None,
               box=None, dt: float | None = None, cfl: float = 0.1, sort_every: int = 50, bodies=(),
@@ -137,7 +148,8 @@ class Scheme:
 
         ctx = self.context(particles, phases, dx, gravity, wall_phase, box, dt, cfl, bodies)
         pipeline, ctx_k = self.compile(ctx, bodies)
-        ctx = replace(ctx, w=ctx_k.w, dwdr=ctx_k.dwdr, grad_factor=ctx_k.grad_factor)  # this run's dt and box
+        ctx = replace(ctx, w=ctx_k.w, dwdr=ctx_k.dwdr, grad_factor=ctx_k.grad_factor,  # this run's dt and box
+                      grad_factor_real=ctx_k.grad_factor_real)
         fl = particles.kind == FLUID
         c0 = np.array(ctx.c0)
         particles.c[fl] = c0[particles.phase[fl]]

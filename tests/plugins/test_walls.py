@@ -14,7 +14,7 @@ from sphkit.scene import Scene
 H, W, G = 0.2, 0.4, 9.81
 
 
-def tank(two_phase, dx, boundary="dummy-adami", filt=None):
+def tank(two_phase, dx, boundary="dummy-adami", filt=None, precision="float64"):
     p0 = 100.0 if two_phase else 0.0
     phases = {"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 10 * np.sqrt(G * H),
                                 "background_pressure": p0}}}
@@ -25,7 +25,7 @@ def tank(two_phase, dx, boundary="dummy-adami", filt=None):
                          "eos": {"name": "tait", "rho0": 1.29, "gamma": 1.4, "chi": 0.5, "background_pressure": p0}}
         blocks.append({"phase": "air", "fill": True})
         top, sides = 1.5 * H, sides + ["top"]
-    scheme = {"boundary": boundary, "viscosity": {"name": "monaghan-artificial", "alpha": 0.1}}
+    scheme = {"boundary": boundary, "viscosity": {"name": "monaghan-artificial", "alpha": 0.1}, "precision": precision}
     if filt is not None:
         scheme["filter"] = filt
     return Scene.model_validate(dict(dx=dx, end_time=1.0, domain={"min": [0, 0], "max": [W, top]}, phases=phases,
@@ -66,6 +66,16 @@ def test_single_phase_tank_at_rest(boundary, tol):
     assert abs(ratio - 1) < tol
     assert_inside(s, np.inf)
     assert np.abs(s.particles.vel[s.particles.kind == FLUID]).max() < 0.05
+
+
+def test_single_phase_tank_at_rest_float32():
+    """The rates pass in float32 (``scheme.precision``) holds the floor pressure of the float64 run within 0.5%."""
+    ratios = {}
+    for precision in ("float64", "float32"):
+        s = tank(False, 0.01, filt="none", precision=precision)
+        ratios[precision] = run_and_sample(s, 0.5, 0.1)
+    print(f"floor pressure / (sum m g / W): float64 {ratios['float64']:.5f}, float32 {ratios['float32']:.5f}")
+    assert abs(ratios["float32"] / ratios["float64"] - 1) < 0.005
 
 
 @pytest.mark.parametrize("include_walls,tol", [(False, 0.05), (True, 0.02)])
