@@ -66,16 +66,10 @@ def test_single_phase_tank_at_rest(boundary, tol):
     assert abs(ratio - 1) < tol
     assert_inside(s, np.inf)
     assert np.abs(s.particles.vel[s.particles.kind == FLUID]).max() < 0.05
-
-
-def test_single_phase_tank_at_rest_float32():
-    """The rates pass in float32 (``scheme.precision``) holds the floor pressure of the float64 run within 0.5%."""
-    ratios = {}
-    for precision in ("float64", "float32"):
-        s = tank(False, 0.01, filt="none", precision=precision)
-        ratios[precision] = run_and_sample(s, 0.5, 0.1)
-    print(f"floor pressure / (sum m g / W): float64 {ratios['float64']:.5f}, float32 {ratios['float32']:.5f}")
-    assert abs(ratios["float32"] / ratios["float64"] - 1) < 0.005
+    if boundary == "dummy-adami":  # the rates pass in float32 (scheme.precision) holds it within 0.5%
+        r32 = run_and_sample(tank(False, 0.01, boundary, filt="none", precision="float32"), 0.5, 0.1)
+        print(f"float32: floor pressure / (sum m g / W) = {r32:.5f} (float64 {ratio:.5f})")
+        assert abs(r32 / ratio - 1) < 0.005
 
 
 @pytest.mark.parametrize("include_walls,tol", [(False, 0.05), (True, 0.02)])

@@ -57,3 +57,19 @@ def test_validate_sinking_box_takes_set(capsys):
     half = capsys.readouterr().out
     steps = [int(o.split(" x ")[1].split()[0]) for o in (base, half)]
     assert abs(steps[1] - steps[0] / 2) <= 1
+
+
+def test_developed_state_is_made_once_then_restarted_from(tmp_path, capsys):
+    from sphkit.bench import H_W, developed_state, run_case
+
+    st = developed_state(tmp_path, resolution=10, tstar=0.25, progress=False)
+    path = next(tmp_path.glob("*.npz"))
+    made = path.stat().st_mtime_ns
+    assert "making the developed state once" in capsys.readouterr().out
+    again = developed_state(tmp_path, resolution=10, tstar=0.25)
+    assert path.stat().st_mtime_ns == made and "making" not in capsys.readouterr().out  # read, not rerun
+    assert again["time"] == st["time"] > 0
+    lattice = run_case("lattice", "dam-break", {"dx": H_W / 10}, 3, 1)
+    developed = run_case("developed", "dam-break", {"dx": H_W / 10}, 3, 1, state=st)
+    assert developed["steps"] == 3 and developed["particles"] == lattice["particles"]
+    assert developed["neighbours_per_particle"] != lattice["neighbours_per_particle"]  # the flow has moved
