@@ -1,9 +1,9 @@
 """Why a developed flow runs slower per pair than the lattice: the paper's multi-phase rates pass timed on
 the same particles in states that differ in one thing at a time.
 
-    NUMBA_NUM_THREADS=1 python -m benchmarks.developed_flow VTU [resolution]
+    NUMBA_NUM_THREADS=1 python -m benchmarks.developed_flow VTU [resolution] [variant]
 
-VTU: a snapshot of the multi-phase dam break at the same resolution (any scheme: only positions, velocities
+VTU: a snapshot of the dam break (variant: multi, the default, or single) at the same resolution (any scheme: only positions, velocities
 and densities are taken, matched by particle id), e.g. a ``sphkit validate dam-break`` run's snapshot at
 t* = 3. States, each re-sorted by cell as the solver does, unless said:
 
@@ -54,10 +54,10 @@ def _candidates(g):
     return total
 
 
-def main(vtu, res=40, overrides=None):
+def main(vtu, res=40, variant="multi", overrides=None):
     import meshio
 
-    s = db.scene_for("multi", res, 3.0, tempfile.mkdtemp(), overrides).build()
+    s = db.scene_for(variant, res, 3.0, tempfile.mkdtemp(), overrides).build()
     p = s.particles
     lattice = p.state()
     m = meshio.read(vtu)
@@ -100,7 +100,7 @@ def main(vtu, res=40, overrides=None):
               ("developed, unsorted", {"pos": True, "vel": True, "rho": True, "sort": False}),
               ("developed, shuffled cells", {"pos": True, "vel": True, "rho": True, "shuffle": True})]
     base = None
-    print(f"{p.n} particles, h_w/dx = {res}; {vtu}")
+    print(f"{variant}: {p.n} particles, h_w/dx = {res}; {vtu}")
     print(f"{'state':28s} {'ms/pass':>8s} {'pairs':>9s} {'candidates':>10s} {'ns/pair':>8s} {'ns/cand':>8s}"
           f" {'rel. per pair':>13s} {'walls ms':>8s} {'evaluation ms':>13s}")
     for label, kw in states:
@@ -120,4 +120,4 @@ def main(vtu, res=40, overrides=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 40)
+    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 40, sys.argv[3] if len(sys.argv) > 3 else "multi")

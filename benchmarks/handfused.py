@@ -4,7 +4,10 @@ Gaussian) written once as a single numba kernel, against which the composed sche
 Written the way one would by hand for speed, independently of sphkit's executor: every formula
 inlined, each unordered pair visited once over a half stencil of cells with both directions
 evaluated from one kernel gradient, rows in bands of ``reach`` cells run in parallel (even bands,
-then odd, dealt to the threads round-robin). ``free_slip`` leaves the viscous term out against wall particles (the dam-break scenes).
+then odd, dealt to the threads round-robin). ``free_slip`` leaves the viscous term out against wall particles (the
+dam-break scenes). ``buffered`` (default): each particle's neighbours are first written to a buffer with the
+cut-off test counted as a number, as sphkit's executor does; ``buffered=False``: the cut-off as a branch in the
+pair loop (faster on a lattice, slower in a developed flow: docs/performance.md).
 """
 
 import numba
@@ -14,7 +17,7 @@ from numba import njit, prange
 from sphkit.jit import FASTMATH
 
 
-def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
+def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None, buffered=True):
     """``grad_factor(r2)`` -> (dW/dr)/r, jitted (default: the renormalised Gaussian's, with exp);
     benchmarks/pair_cost.py swaps in cheaper stand-ins to measure what the exp costs."""
     E9 = float(np.exp(-9.0))
@@ -29,6 +32,40 @@ def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
         def grad_factor(r2):
             return fac * np.exp(-r2 * inv_h2)
     wall_visc = 0.0 if free_slip else 1.0
+    buffered = bool(buffered)
+
+    @njit(fastmath=FASTMATH, error_model="numpy", boundscheck=False, inline="always")
+    def pair(a, q, fa, ua, wa, rho_a, p_a, c_a, m_a, v_a, sd, sx, sz, nbr, nrx, nrz, nr2, vel, rho, p, mass, c, kind,
+             drho, acc):
+        b = nbr[q]
+        rx = nrx[q]
+        rz = nrz[q]
+        r2 = nr2[q]
+        fb = kind[b] == 0
+        f = grad_factor(r2)
+        gwx = f * rx
+        gwz = f * rz
+        dvx = ua - vel[b, 0]
+        dvz = wa - vel[b, 1]
+        rho_b = rho[b]
+        m_b = mass[b]
+        v_b = m_b / rho_b
+        dvg = dvx * gwx + dvz * gwz
+        pp = p_a + p[b]
+        vis = ah * (c_a + c[b]) * (dvx * rx + dvz * rz) / ((rho_a + rho_b) * (r2 + eps2))
+        if not (fa and fb):
+            vis *= wall_visc
+        if fa:
+            sd += rho_a * dvg * v_b
+            s = -pp / rho_a * v_b + vis * m_b
+            sx += s * gwx
+            sz += s * gwz
+        if fb:
+            drho[b] += rho_b * dvg * v_a
+            s = pp / rho_b * v_a - vis * m_a
+            acc[b, 0] += s * gwx
+            acc[b, 1] += s * gwz
+        return sd, sx, sz
 
     @njit(parallel=True, fastmath=FASTMATH, error_model="numpy", boundscheck=False)
     def fluid_pass(pos, vel, rho, p, mass, c, kind, drho, acc, start, order, ncx, ncz, reach):
@@ -40,9 +77,17 @@ def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
                 acc[i, 1] = 0.0
         nb = (ncz + reach - 1) // reach
         nt = numba.get_num_threads()
+        most = 0
+        for cc in range(start.shape[0] - 1):
+            most = max(most, start[cc + 1] - start[cc])
+        cap = (reach + 1) * (2 * reach + 1) * most
         for parity in range(2):
             nbp = (nb - parity + 1) // 2
             for slot in prange(nt):
+                nbr = np.empty(cap, np.int64)
+                nrx = np.empty(cap)
+                nrz = np.empty(cap)
+                nr2 = np.empty(cap)
                 for bb in range(slot, nbp, nt):
                     band = 2 * bb + parity
                     for cz in range(band * reach, min(band * reach + reach, ncz)):
@@ -65,6 +110,7 @@ def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
                                 sd = 0.0
                                 sx = 0.0
                                 sz = 0.0
+                                m = 0
                                 for dz in range(reach + 1):
                                     rowz = cz + dz
                                     if rowz >= ncz:
@@ -74,36 +120,29 @@ def make_handfused(h, alpha, gravity, free_slip=False, grad_factor=None):
                                     for kb in range(k0, start[row + hi_x + 1]):
                                         b = order[kb]
                                         fb = kind[b] == 0
-                                        if not (fa or fb):
+                                        if not buffered and not (fa or fb):
                                             continue
                                         rx = xa - pos[b, 0]
                                         rz = za - pos[b, 1]
                                         r2 = rx * rx + rz * rz
+                                        if buffered:
+                                            nbr[m] = b
+                                            nrx[m] = rx
+                                            nrz[m] = rz
+                                            nr2[m] = r2
+                                            m += (r2 < r2max) & (r2 > 0.0) & (fa | fb)
+                                            continue
                                         if r2 >= r2max or r2 == 0.0:
                                             continue
-                                        f = grad_factor(r2)
-                                        gwx = f * rx
-                                        gwz = f * rz
-                                        dvx = ua - vel[b, 0]
-                                        dvz = wa - vel[b, 1]
-                                        rho_b = rho[b]
-                                        m_b = mass[b]
-                                        v_b = m_b / rho_b
-                                        dvg = dvx * gwx + dvz * gwz
-                                        pp = p_a + p[b]
-                                        vis = ah * (c_a + c[b]) * (dvx * rx + dvz * rz) / ((rho_a + rho_b) * (r2 + eps2))
-                                        if not (fa and fb):
-                                            vis *= wall_visc
-                                        if fa:
-                                            sd += rho_a * dvg * v_b
-                                            s = -pp / rho_a * v_b + vis * m_b
-                                            sx += s * gwx
-                                            sz += s * gwz
-                                        if fb:
-                                            drho[b] += rho_b * dvg * v_a
-                                            s = pp / rho_b * v_a - vis * m_a
-                                            acc[b, 0] += s * gwx
-                                            acc[b, 1] += s * gwz
+                                        nbr[0] = b
+                                        nrx[0] = rx
+                                        nrz[0] = rz
+                                        nr2[0] = r2
+                                        sd, sx, sz = pair(a, 0, fa, ua, wa, rho_a, p_a, c_a, m_a, v_a, sd, sx, sz,
+                                                          nbr, nrx, nrz, nr2, vel, rho, p, mass, c, kind, drho, acc)
+                                for q in range(m):
+                                    sd, sx, sz = pair(a, q, fa, ua, wa, rho_a, p_a, c_a, m_a, v_a, sd, sx, sz,
+                                                      nbr, nrx, nrz, nr2, vel, rho, p, mass, c, kind, drho, acc)
                                 if fa:
                                     drho[a] += sd
                                     acc[a, 0] += sx
