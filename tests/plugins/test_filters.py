@@ -1,15 +1,13 @@
 """Density filters: the compiled MLS filter equals its numpy reference; MLS keeps a linear density field
 exactly where the stencil is one-sided (Shepard does not); in a two-phase tank at rest, filtered every
 20 steps, the bottom water row stays put with MLS and sinks with Shepard (the failure that stopped the
-multi-phase dam break, docs/validation.md)."""
+multi-phase dam break, docs/validation.md) unless the walls are counted with their current state."""
 
 import numpy as np
 import pytest
 
 from sphkit.particles import FLUID
 from sphkit.scene import load_scene
-
-from test_walls import tank  # tests/plugins is on sys.path (pytest rootdir import)
 
 
 def filtered_scene(filt):
@@ -54,30 +52,12 @@ def test_linear_density_next_to_the_floor(name):
         assert e_bottom < -1e-4  # one-sided: the stencil's mean density, above the particle, is lower
 
 
-def bottom_row_drift(filt, T):
-    s = tank(True, 0.01, filt=filt)
-    p = s.particles
-    w = (p.kind == FLUID) & (p.phase == 0)
-    z0 = p.pos[w, 1].min()
-    ids = p.ids[w & (p.pos[:, 1] < z0 + 1e-9)]
-    for _ in range(s.n_steps(T)):
-        s.step()
-    return (p.pos[np.isin(p.ids, ids), 1].mean() - z0) / s.dx
-
-
-def test_two_phase_tank_bottom_row_with_mls_and_shepard():
-    mls = bottom_row_drift({"name": "mls", "every": 20}, 0.05)
-    shepard = bottom_row_drift({"name": "shepard", "every": 20}, 0.05)
-    print(f"bottom-row drift after 0.05 s (dx): MLS {mls:+.4f}, Shepard {shepard:+.4f}")
-    assert abs(mls) < 0.03
-    assert shepard < -0.05  # the known failure, kept visible: a test fails if it quietly changes
-
-
 def test_shepard_counting_walls_reads_the_current_wall_state():
     """Two-phase tank at rest (H/dx = 10, 0.15 s, cfl 0.2): the fluid-only Shepard filter every 20 steps walks
     the bottom water row into the floor (the one-sided sum at the wall); counting the walls removes the bias
     only with the wall state of the current positions (the filter pass is `fresh`): with the last
-    evaluation's state the row sank 0.069 dx, with the current one 0.021 dx (no filter: 0.002)."""
+    evaluation's state the row sank 0.069 dx, with the current one 0.021 dx (no filter: 0.002); the MLS filter
+    (first order) keeps the row in place without counting the walls (0.009 dx)."""
     from benchmarks.wall_leak_tank import tank
 
     def sink(filt):
@@ -91,6 +71,8 @@ def test_shepard_counting_walls_reads_the_current_wall_state():
 
     walls = sink({"name": "shepard", "every": 20, "include_walls": True})
     fluid = sink({"name": "shepard", "every": 20})
-    print(f"bottom row sank: walls counted {walls:.4f} dx, fluid only {fluid:.4f} dx")
+    mls = sink({"name": "mls", "every": 20})
+    print(f"bottom row sank: walls counted {walls:.4f} dx, fluid only {fluid:.4f} dx, MLS {mls:.4f} dx")
     assert walls < 0.04
-    assert fluid > 0.1
+    assert fluid > 0.1  # the known failure, kept visible: the test fails if it quietly changes
+    assert abs(mls) < 0.03  # first order: no one-sided bias at the floor without counting the walls

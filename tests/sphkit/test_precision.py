@@ -11,8 +11,7 @@ from sphkit.scene import load_scene
 
 
 def _rates(precision, state=None):
-    s = load_scene("dam-break", {"dx": 0.06, "scheme.precision": precision,
-                                 "scheme.kernel.table_points": 4096}).build()
+    s = load_scene("dam-break", {"dx": 0.06, "scheme.precision": precision}).build()
     if state is None:
         rng = np.random.default_rng(3)  # a disordered state: the lattice moved and set in motion
         p = s.particles
