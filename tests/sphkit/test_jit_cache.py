@@ -12,7 +12,7 @@ SCRIPT = """
 import hashlib, sys
 from sphkit.scene import load_scene
 from sphkit.jit import fingerprint
-s = load_scene("dam-break-single", {"dx": 0.06, "output.dir": "unused"}).build()
+s = load_scene("dam-break-single", {"dx": 0.06, "output.dir": "unused", "scheme.filter": "none"}).build()
 for _ in range(25):
     s.step()
 p = s.particles
