@@ -62,14 +62,22 @@ def read_checkpoint(path: Path) -> dict:
     return meta
 
 
+#: scene fields newer than some checkpoints: left out of the fingerprint while at these defaults, so that a run
+#: written before the field existed still resumes
+LATER_FIELDS = {("scheme", "precision"): "float64"}
+
+
 def scene_fingerprint(scene) -> str:
     """A hash of what makes a run what it is: the scene without its output settings and end time (both may
-    change when a run is continued)."""
+    change when a run is continued), nor the LATER_FIELDS at their defaults."""
     import hashlib
 
     d = scene.model_dump(mode="json")
     d.pop("output", None)
     d.pop("end_time", None)
+    for (part, name), default in LATER_FIELDS.items():
+        if d.get(part, {}).get(name) == default:
+            d[part].pop(name)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -78,3 +78,21 @@ def test_observer_names_must_be_unique(tmp_path):
 
     with pytest.raises(ValueError, match="observers: names must be unique"):
         run_scene(_scene(tmp_path, 0.01), progress=False, observers=[Counter(), Counter()])
+
+
+def test_a_field_added_later_leaves_the_fingerprint_alone_at_its_default():
+    """A checkpoint written before `scheme.precision` existed resumes: at its default the field is not hashed."""
+    import hashlib
+    import json
+
+    from sphkit.runner import scene_fingerprint
+    from sphkit.scene import load_scene
+
+    scene = load_scene("dam-break", {"dx": 0.06})
+    old = scene.model_dump(mode="json")  # the scene as an older version dumped it: no precision field
+    old.pop("output")
+    old.pop("end_time")
+    old["scheme"].pop("precision")
+    assert scene_fingerprint(scene) == hashlib.sha256(json.dumps(old, sort_keys=True).encode()).hexdigest()[:16]
+    assert scene_fingerprint(load_scene("dam-break", {"dx": 0.06, "scheme.precision": "float32"})) != \
+        scene_fingerprint(scene)
