@@ -120,3 +120,19 @@ def test_tabulated_gradient_factor_matches_the_numpy_reference(registry):
 def test_table_points_are_validated(registry):
     with pytest.raises(ValueError, match="table_points"):
         registry.create("kernel", {"name": "renormalized-gaussian", "table_points": 8})
+
+
+def test_float32_gradient_factor_is_float32_and_within_its_rounding(registry):
+    """``make_gradient(h, real=np.float32)`` (the rates pass under ``scheme.precision = "float32"``): exact and
+    tabulated factors return float32 within float32 rounding of the float64 ones."""
+    h = 1.33 * DX
+    for spec in ("renormalized-gaussian", {"name": "renormalized-gaussian", "table_points": 4096}):
+        k = registry.create("kernel", spec)
+        f64, f32 = k.make_gradient(h), k.make_gradient(h, real=np.float32)
+        r2 = (np.linspace(0.05, 0.999 * k.support, 200) * h) ** 2
+        got = np.array([f32(np.float32(x)) for x in r2])
+        ref = np.array([f64(x) for x in r2])
+        assert all(float(np.float32(v)) == v for v in got)  # float32 values (numba boxes them as Python floats)
+        assert not all(float(np.float32(v)) == v for v in ref)
+        assert np.abs(got - ref).max() < 1e-6 * np.abs(ref).max()
+        assert f32(np.float32((1.01 * k.support * h) ** 2)) == 0.0
