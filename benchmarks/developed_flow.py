@@ -1,11 +1,11 @@
-"""Why a developed flow runs slower per pair than the lattice: the paper's multi-phase rates pass timed on
-the same particles in states that differ in one thing at a time.
+"""Why a developed flow ran slower per pair than the lattice: the paper's rates pass timed on the same
+particles in states that differ in one thing at a time.
 
     NUMBA_NUM_THREADS=1 python -m benchmarks.developed_flow VTU [resolution] [variant]
 
-VTU: a snapshot of the dam break (variant: multi, the default, or single) at the same resolution (any scheme: only positions, velocities
-and densities are taken, matched by particle id), e.g. a ``sphkit validate dam-break`` run's snapshot at
-t* = 3. States, each re-sorted by cell as the solver does, unless said:
+VTU: a snapshot of the dam break (variant: ``multi``, the default, or ``single``) at the same resolution (any
+scheme: only positions, velocities and densities are taken, matched by particle id), e.g. a ``sphkit validate
+dam-break`` run's snapshot at t* = 3. States, each re-sorted by cell as the solver does, unless said:
 
 lattice              the scene at t = 0;
 lattice + velocity   the lattice with the snapshot's velocities (the branch of the viscosity on v.r);
@@ -15,7 +15,8 @@ developed, unsorted  the same, in the lattice's array order (the memory order a 
 developed, shuffled cells  the developed state with the particles of each cell in random order.
 
 For each: ms per rates pass (CPU time, best of 5 x 10), unordered pairs within the support, candidate pairs
-scanned, ns per pair, the walls pass and one whole evaluation (neighbours, pressures, walls, rates). Measures and prints; asserts nothing.
+scanned, ns per pair, the walls pass and one whole evaluation (neighbours, pressures, walls, rates). Measures
+and prints; asserts nothing.
 """
 
 from __future__ import annotations
