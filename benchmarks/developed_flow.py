@@ -23,21 +23,11 @@ from __future__ import annotations
 
 import sys
 import tempfile
-import time
 
 import numpy as np
 
+from benchmarks import best_cpu_time
 from sphkit.validation import dam_break as db
-
-
-def _best(fn, reps=5, inner=10):
-    best = np.inf
-    for _ in range(reps):
-        t0 = time.process_time()
-        for _ in range(inner):
-            fn()
-        best = min(best, (time.process_time() - t0) / inner)
-    return best
 
 
 def _candidates(g):
@@ -108,10 +98,10 @@ def main(vtu, res=40, variant="multi", overrides=None):
         d, g = set_state(**kw)
         rates = s.pipeline["rates"]
         rates(d, g)
-        t = _best(lambda: rates(d, g))
+        t = best_cpu_time(lambda: rates(d, g))
         walls = s.pipeline["walls"]
-        tw = _best(lambda: walls(d, g))
-        te = _best(s.evaluate, reps=3, inner=5)
+        tw = best_cpu_time(lambda: walls(d, g))
+        te = best_cpu_time(s.evaluate, reps=3, inner=5)
         pairs = len(s.grid.pairs(p.pos)) // 2
         cand = _candidates(g)
         per = t / pairs * 1e9

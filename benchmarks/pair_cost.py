@@ -12,11 +12,11 @@ scheme's fluid pass, exact and with ``scheme.kernel.table_points = 4096``.
 
 import sys
 import tempfile
-import time
 
 import numpy as np
 from numba import njit
 
+from benchmarks import best_cpu_time
 from benchmarks.handfused import make_handfused, run_handfused
 from sphkit.jit import FASTMATH
 from sphkit.particles import FLUID
@@ -33,16 +33,6 @@ def stand_ins(kernel, h):
 
     table = kernel.model_copy(update={"table_points": 4096}).make_gradient(h)
     return {"exp": None, "table": table, "polynomial": polynomial}
-
-
-def _best(fn, reps=5, inner=10):
-    best = np.inf
-    for _ in range(reps):
-        t0 = time.process_time()
-        for _ in range(inner):
-            fn()
-        best = min(best, (time.process_time() - t0) / inner)
-    return best
 
 
 TABLE = {"scheme.kernel.table_points": 4096}
@@ -64,7 +54,7 @@ def main(res_dx):
         run_handfused(s, fn)
         out = p.acc.copy()
         base = out if base is None else base
-        best = _best(lambda: run_handfused(s, fn))
+        best = best_cpu_time(lambda: run_handfused(s, fn))
         print(f"{name:10s}: {best * 1e3:.2f} ms/pass, {best / npairs * 1e9:.1f} ns/pair, "
               f"max|dacc| vs exp {np.abs(out - base).max():.3g}", flush=True)
     # the composed scheme, exact and tabulated, on the same particles
@@ -74,7 +64,7 @@ def main(res_dx):
     for name, sc in (("exact", s), ("table_points=4096", st)):
         q, gq = sc.particles, sc.grid
         sc.pipeline["rates"](q.data(), gq.data())
-        best = _best(lambda: sc.pipeline["rates"](q.data(), gq.data()))
+        best = best_cpu_time(lambda: sc.pipeline["rates"](q.data(), gq.data()))
         fl = q.kind == FLUID
         print(f"composed fluid pass, {name}: {best * 1e3:.2f} ms/pass, max|dacc| vs exp "
               f"{np.abs(q.acc[fl] - base[fl]).max():.3g} (max|acc| {np.abs(base[fl]).max():.3g})", flush=True)

@@ -16,23 +16,13 @@ asserts nothing.
 
 import sys
 import tempfile
-import time
 
 import numpy as np
 
+from benchmarks import best_cpu_time
 from sphkit.particles import FLUID
 from sphkit.passes import MIRRORED
 from sphkit.validation import dam_break as db
-
-
-def _best(fn, reps=5, inner=10):
-    best = np.inf
-    for _ in range(reps):
-        t0 = time.process_time()
-        for _ in range(inner):
-            fn()
-        best = min(best, (time.process_time() - t0) / inner)
-    return best
 
 
 def main(res=40, table=False):
@@ -57,7 +47,7 @@ def main(res=40, table=False):
         out = np.column_stack([p.acc[fl], p.drho[fl]])
         ref = out if ref is None else ref
         err = np.abs(out - ref).max(axis=0) / np.abs(ref).max(axis=0)
-        t = _best(lambda: s.pipeline.run([rates], d, g))
+        t = best_cpu_time(lambda: s.pipeline.run([rates], d, g))
         print(f"{label:16s} {t * 1e3:7.2f} ms/pass  acc {max(err[:2]):.1e}, drho {err[2]:.1e} of the largest",
               flush=True)
 
