@@ -95,7 +95,7 @@ def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=N
             lo[0], hi[0] = CENTRE_X - width / 2, CENTRE_X + width / 2
         top_air = air_top or max((b["max"][1] for b in data["blocks"] if b.get("max")), default=hi[1])
         if air_top:
-            hi[1] = max(hi[1], air_top + 4.0)  # the side walls stand 4 m above the air
+            hi[1] = max(hi[1], air_top + 12.0)  # the side walls stand 12 m above the air
         data["domain"] = {"min": lo, "max": hi}
         for b in data["blocks"]:
             if b.get("min") is not None:
