@@ -8,15 +8,31 @@ is the wall's own rigid velocity (no extrapolated no-slip velocity). The wall pr
 at zero (absolute) by default: without a background pressure, a splash's negative pressure would
 otherwise be extrapolated into the wall and pull fluid through it (seen: the single-phase dam break
 at h_w/dx = 20 leaked a particle through the floor at t* = 4.7).
-Contribution: the ``walls`` pass.
+``wall_state = "per-phase"``: each wall particle also gets one state per phase, Eq. 14 summed over that phase's
+fluid particles only and Eq. 17 with that phase's EOS, and a fluid particle's pair terms read the state of its own
+phase (``make_wall_state``); the wall particles carry the wall phase's mass, so phase k's density is handed
+over scaled by rho_wall0 / rho_k0 (the volume m_w / rho is then phase k's: the volume formulation, Eqs 8-9, reads
+only p and V). With the paper's Eq. 14 over every phase (``"mixed"``, the default), a wall particle
+at a water-air contact line averages the two phases' pressures (volume-weighted: an air particle counts as much as
+a water one), so water next to it sees a wall pressure below its own and the sum-form pressure term pulls it
+toward the wall (docs/validation.md, "The paper's multi-phase variant and the walls"). Up to two phases.
+Contributions: the ``walls`` pass (per phase also the particle pass ``walls-clear`` before it).
 """
+
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
 from sphkit.interfaces import BoundaryModel
 from sphkit.jit import jit
-from sphkit.passes import WALLS, Contribution
+from sphkit.particles import BODY, FLUID, WALL
+from sphkit.passes import WALLS, Contribution, PassSpec
+
+#: per phase k = 0, 1: the sums of Eq. 14 (weights, weighted pressures), then the wall's pressure and density
+PHASE_FIELDS = tuple(f"adami_{q}{k}" for q in ("w", "wp", "p", "rho") for k in (0, 1))
+#: zeroes the per-phase sums before the walls pass
+CLEAR = PassSpec("walls-clear", "particle", targets=(WALL, BODY), order=19.0, timer="walls")
 
 
 class DummyAdami(BoundaryModel):
@@ -28,7 +44,30 @@ class DummyAdami(BoundaryModel):
                                                    "ClampWallPressure: a negative wall pressure pulls fluid into "
                                                    "the wall in single-phase splashes (no P0)")
 
+    wall_state: Literal["mixed", "per-phase"] = Field(
+        "mixed", description="'mixed': one wall state from the fluid of every phase (Eq. 14 as printed); "
+                             "'per-phase': one state per phase, each fluid particle seeing its own phase's")
+
+    def extra_fields(self):
+        return PHASE_FIELDS if self.wall_state == "per-phase" else ()
+
+    def make_wall_state(self, ctx):
+        if self.wall_state != "per-phase":
+            return None
+        kp, kr = ctx.field_index("adami_p0"), ctx.field_index("adami_rho0")
+
+        @jit
+        def state(i, j, d):
+            if d.kind[j] == FLUID:
+                return d.p[j], d.rho[j]
+            k = d.phase[i]
+            return d.extra[j, kp + k], d.extra[j, kr + k]
+
+        return state
+
     def make(self, ctx):
+        if self.wall_state == "per-phase":
+            return self._make_per_phase(ctx)
         w = ctx.w
         wall_eos = ctx.phases[ctx.wall_phase]
         gx, gz = ctx.gravity
@@ -54,3 +93,78 @@ class DummyAdami(BoundaryModel):
 
         return [Contribution(WALLS, pair=pair, finalize=finalize, label=self.name, reads=("mass", "rho", "p", "bacc"),
                              writes=("p", "rho", "drho"))]
+
+    def _make_per_phase(self, ctx):
+        if len(ctx.phases) > 2:
+            raise ValueError(f"boundary.wall_state = 'per-phase': {len(ctx.phases)} phases; allowed: at most 2 "
+                             f"(or wall_state = 'mixed')")
+        w = ctx.w
+        gx, gz = ctx.gravity
+        kw, kwp, kp, kr = (ctx.field_index(f"adami_{q}0") for q in ("w", "wp", "p", "rho"))
+        eos = list(ctx.phases) + [ctx.phases[-1]] * (2 - len(ctx.phases))
+        rest0, rest1 = (float(e.pressure_np(e.rho0)) for e in eos)
+        density0, density1 = eos[0].make()[1], eos[1].make()[1]
+        wall_density = ctx.phases[ctx.wall_phase].make()[1]
+        p_rest = float(ctx.phases[ctx.wall_phase].pressure_np(ctx.phases[ctx.wall_phase].rho0))
+        p_min = 0.0 if self.clamp_negative else -np.inf
+        # wall particles carry the wall phase's mass: phase k's density rho_k(p) is handed over as
+        # rho_k(p) rho_wall0 / rho_k0, so that the volume m_w / rho is phase k's, V = dx^2 rho_k0 / rho_k(p)
+        rho_wall0 = float(ctx.phases[ctx.wall_phase].rho0)
+        scale0, scale1 = (rho_wall0 / float(e.rho0) for e in eos)
+
+        @jit
+        def clear(i, d):
+            for k in range(2):
+                d.extra[i, kw + k] = 0.0
+                d.extra[i, kwp + k] = 0.0
+
+        @jit
+        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
+            vw = d.mass[j] / d.rho[j] * w(r)
+            dot = -(d.bacc[i, 0] - gx) * rx - (d.bacc[i, 1] - gz) * rz
+            q = vw * (d.p[j] + d.rho[j] * dot)  # Eq. 14, one phase's terms
+            k = d.phase[j]
+            d.extra[i, kw + k] += vw  # i's own fields: race-free
+            d.extra[i, kwp + k] += q
+            return vw, q, 0.0
+
+        @jit
+        def finalize(i, s0, s1, s2, d):
+            p = s1 / s0 if s0 > 0.0 else p_rest  # the mixed state, for output and readers of d.p
+            d.p[i] = max(p, p_min)
+            d.rho[i] = wall_density(d.p[i])
+            d.drho[i] = 0.0
+            e = d.extra
+            p0 = e[i, kwp] / e[i, kw] if e[i, kw] > 0.0 else rest0
+            p1 = e[i, kwp + 1] / e[i, kw + 1] if e[i, kw + 1] > 0.0 else rest1
+            p0 = max(p0, p_min)
+            p1 = max(p1, p_min)
+            e[i, kp] = p0
+            e[i, kp + 1] = p1
+            e[i, kr] = density0(p0) * scale0  # Eq. 17 with each phase's EOS, as a density of the wall's mass
+            e[i, kr + 1] = density1(p1) * scale1
+
+        return [Contribution(CLEAR, particle=clear, label=self.name, writes=PHASE_FIELDS[:4]),
+                Contribution(WALLS, pair=pair, finalize=finalize, pure=False, label=self.name,
+                             reads=("mass", "rho", "p", "bacc", "phase"), writes=("p", "rho", "drho") + PHASE_FIELDS)]
+
+    def state_np(self, wall_pos, wall_acc, pos, p, rho, mass, phase, w_np, gravity, eos, rho_wall0):
+        """numpy reference of the per-phase state: (p (nw, 2), rho (nw, 2)) of each wall particle for phases 0, 1,
+        rho as a density of the wall's mass (tests). ``w_np(r)`` the kernel, ``eos`` the phases' EOS objects."""
+        r_bj = pos[None, :, :] - wall_pos[:, None, :]
+        r = np.linalg.norm(r_bj, axis=-1)
+        vw = (mass / rho)[None, :] * w_np(r)
+        dot = np.einsum("ba,bja->bj", wall_acc - np.asarray(gravity)[None, :], r_bj)
+        q = vw * (p[None, :] + rho[None, :] * dot)
+        out_p = np.zeros((len(wall_pos), 2))
+        out_rho = np.zeros((len(wall_pos), 2))
+        for k in range(2):
+            e = eos[min(k, len(eos) - 1)]
+            sel = (phase == k)[None, :]
+            s0, s1 = (vw * sel).sum(1), (q * sel).sum(1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                pk = np.where(s0 > 0, s1 / s0, e.pressure_np(e.rho0))
+            pk = np.maximum(pk, 0.0 if self.clamp_negative else -np.inf)
+            out_p[:, k] = pk
+            out_rho[:, k] = e.density_np(pk) * rho_wall0 / e.rho0
+        return out_p, out_rho

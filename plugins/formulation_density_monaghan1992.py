@@ -30,7 +30,7 @@ class DensityMonaghan(PairFormulation):
         return continuity, momentum
 
     def make(self, ctx):
-        return [pressure_from_eos(ctx), *rates_from_formulation(*self.make_pair(), self.name)]
+        return [pressure_from_eos(ctx), *rates_from_formulation(*self.make_pair(), self.name, ctx.wall_state)]
 
     def continuity_np(self, rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
         return m_j * (dvx * gwx + dvz * gwz)

@@ -31,7 +31,7 @@ class VolumeColagrossi(PairFormulation):
         return continuity, momentum
 
     def make(self, ctx):
-        return [pressure_from_eos(ctx), *rates_from_formulation(*self.make_pair(), self.name)]
+        return [pressure_from_eos(ctx), *rates_from_formulation(*self.make_pair(), self.name, ctx.wall_state)]
 
     def continuity_np(self, rho_i, rho_j, m_i, m_j, dvx, dvz, gwx, gwz):
         return rho_i * (dvx * gwx + dvz * gwz) * (m_j / rho_j)

@@ -22,20 +22,32 @@ def pressure_from_eos(ctx, label="eos-pressure"):
     return Contribution(PRESSURE, particle=eos, label=label, reads=("rho", "phase"), writes=("p",))
 
 
-def rates_from_formulation(continuity, momentum, label):
-    """The continuity term (drho_i/dt) and the pressure-gradient term (a_i) as two contributions."""
+def rates_from_formulation(continuity, momentum, label, wall_state=None):
+    """The continuity term (drho_i/dt) and the pressure-gradient term (a_i) as two contributions.
+    ``wall_state``: the boundary model's ``state(i, j, d) -> (p_j, rho_j)`` (``ctx.wall_state``), where a wall
+    particle has one state per phase; None reads ``d.p[j]``, ``d.rho[j]``."""
+    if wall_state is None:
+        @jit
+        def continuity_term(i, j, rx, rz, r, r2, gwx, gwz, d):
+            dvx = d.vel[i, 0] - d.vel[j, 0]
+            dvz = d.vel[i, 1] - d.vel[j, 1]
+            return continuity(d.rho[i], d.rho[j], d.mass[i], d.mass[j], dvx, dvz, gwx, gwz), 0.0, 0.0
 
-    @jit
-    def continuity_term(i, j, rx, rz, r, r2, gwx, gwz, d):
-        dvx = d.vel[i, 0] - d.vel[j, 0]
-        dvz = d.vel[i, 1] - d.vel[j, 1]
-        return continuity(d.rho[i], d.rho[j], d.mass[i], d.mass[j], dvx, dvz, gwx, gwz), 0.0, 0.0
+        @jit
+        def pressure_term(i, j, rx, rz, r, r2, gwx, gwz, d):
+            ax, az = momentum(d.p[i], d.p[j], d.rho[i], d.rho[j], d.mass[i], d.mass[j], gwx, gwz)
+            return 0.0, ax, az
+    else:  # one term, one wall-state lookup per pair (two lookups left LLVM declining to inline the pass)
+        @jit
+        def both_terms(i, j, rx, rz, r, r2, gwx, gwz, d):
+            dvx = d.vel[i, 0] - d.vel[j, 0]
+            dvz = d.vel[i, 1] - d.vel[j, 1]
+            p_j, rho_j = wall_state(i, j, d)
+            ax, az = momentum(d.p[i], p_j, d.rho[i], rho_j, d.mass[i], d.mass[j], gwx, gwz)
+            return continuity(d.rho[i], rho_j, d.mass[i], d.mass[j], dvx, dvz, gwx, gwz), ax, az
 
-    @jit
-    def pressure_term(i, j, rx, rz, r, r2, gwx, gwz, d):
-        ax, az = momentum(d.p[i], d.p[j], d.rho[i], d.rho[j], d.mass[i], d.mass[j], gwx, gwz)
-        return 0.0, ax, az
-
+        return [Contribution(RATES, pair=both_terms, label=f"{label}: continuity and pressure gradient",
+                             reads=("vel", "rho", "p", "mass"), writes=("drho", "acc"))]
     return [Contribution(RATES, pair=continuity_term, label=f"{label}: continuity", reads=("vel", "rho", "mass"),
                          writes=("drho",)),
             Contribution(RATES, pair=pressure_term, label=f"{label}: pressure gradient", reads=("p", "rho", "mass"),

@@ -48,6 +48,9 @@ class BuildContext:
     grad_factor: object = field(default=None, repr=False, compare=False)  #: jitted (dW/dr)/r of r^2
     #: the same in ``real`` (the rates pass's; ``grad_factor`` itself where ``real`` is float64)
     grad_factor_real: object = field(default=None, repr=False, compare=False)
+    #: the boundary model's jitted ``state(i, j, d) -> (p_j, rho_j)`` where it gives walls one state per phase
+    #: (``BoundaryModel.make_wall_state``); None: the formulation reads ``d.p[j]``, ``d.rho[j]``
+    wall_state: object = field(default=None, repr=False, compare=False)
 
     @property
     def c_ref(self) -> float:

@@ -355,6 +355,12 @@ class BoundaryModel(SchemePart):
     provides_wall_state: ClassVar[bool] = True
     layers: int = Field(3, ge=1, le=8, description="number of wall particle layers")
 
+    def make_wall_state(self, ctx):
+        """None (the formulation reads a wall neighbour's ``d.p[j]``, ``d.rho[j]``), or a jitted
+        ``state(i, j, d) -> (p_j, rho_j)``: neighbour j's pressure and density as fluid particle i sees them,
+        for a model that gives a wall particle one state per phase. Read by the formulation's pair terms."""
+        return None
+
 
 # --------------------------------------------------------------------------- density filter
 class DensityFilter(SchemePart):

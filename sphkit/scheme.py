@@ -122,6 +122,7 @@ class Scheme:
                 raise NotImplementedError("the compiled pair loops are 2D for now (dim = 2)")
             if ctx.w is None:
                 ctx = ctx.with_kernel_functions()
+            ctx = replace(ctx, wall_state=self.boundary.make_wall_state(ctx))
             contributions = [c for part in parts for c in part.make(ctx)]
             hit = _CACHE[key] = (build_passes(contributions, ctx), ctx)
         return hit

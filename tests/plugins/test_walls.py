@@ -126,3 +126,41 @@ def test_free_slip_walls_exert_no_tangential_stress(viscosity):
     bottom = z < 2 * 0.01
     assert ax_ns[bottom].mean() < -1e-3 * 0.5  # dragged back by the wall
     np.testing.assert_allclose(ax_fs, 0.0, atol=1e-9)
+
+
+def test_per_phase_wall_state_matches_numpy_reference():
+    """``wall_state = "per-phase"``: each wall particle's state per phase (Eq. 14 over that phase's fluid, Eq. 17
+    with its EOS) equals the numpy reference, and the mixed state it also writes is the default model's."""
+    per = tank(True, 0.02, {"name": "dummy-adami", "wall_state": "per-phase"}, filt="none")
+    mixed = tank(True, 0.02, "dummy-adami", filt="none")
+    for s in (per, mixed):
+        s.evaluate()
+    np.testing.assert_allclose(per.particles.p, mixed.particles.p, rtol=1e-14)  # the mixed state, as the default's
+    for _ in range(40):
+        per.step()
+    per.evaluate()
+    p, ctx, b = per.particles, per.ctx, per.scheme.boundary
+    wall, fl = p.kind != FLUID, p.kind == FLUID
+    P, R = b.state_np(p.pos[wall], p.bacc[wall], p.pos[fl], p.p[fl], p.rho[fl], p.mass[fl], p.phase[fl],
+                      lambda r: np.where(r < ctx.radius, ctx.kernel.w_np(r, ctx.h), 0.0), ctx.gravity, ctx.phases,
+                      ctx.phases[ctx.wall_phase].rho0)
+    kp, kr = ctx.field_index("adami_p0"), ctx.field_index("adami_rho0")
+    np.testing.assert_allclose(p.extra[wall, kp:kp + 2], P, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(p.extra[wall, kr:kr + 2], R, rtol=1e-12)
+    # the floor sees water only: its water state is the water's pressure, the air's is the air's rest state
+    floor = wall & (p.pos[:, 1] < 0)
+    air_rest = ctx.phases[1].pressure_np(ctx.phases[1].rho0)
+    assert np.all(p.extra[floor, kp] > 0.5 * p.p[floor]) and np.allclose(p.extra[floor, kp + 1], air_rest)
+    # V = m_w / rho: phase k's volume at its own density, dx^2 rho_k0 / rho_k(p)
+    v_air = p.mass[floor] / p.extra[floor, kr + 1]
+    np.testing.assert_allclose(v_air, 0.02 ** 2, rtol=1e-9)
+
+
+def test_per_phase_wall_state_changes_nothing_in_one_phase():
+    """With one phase the per-phase state is the mixed one: the rates equal the default model's."""
+    a = tank(False, 0.02, {"name": "dummy-adami", "wall_state": "per-phase"}, filt="none")
+    b = tank(False, 0.02, "dummy-adami", filt="none")
+    for s in (a, b):
+        s.evaluate()
+    np.testing.assert_allclose(a.particles.acc, b.particles.acc, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.particles.drho, b.particles.drho, rtol=1e-12, atol=1e-12)
