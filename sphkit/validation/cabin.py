@@ -325,8 +325,11 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     else:
                         scene = scene_for(c, v, dx, end, d, _given(width, DEFAULT_WIDTH),
                                           _given(air_top, DEFAULT_AIR_TOP), overrides)
-                        run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
-                                  label=f"case {c}")
+                        st = run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
+                                       label=f"case {c}")
+                        if st.get("signal"):  # stop here: the same command continues from the checkpoint
+                            raise KeyboardInterrupt(f"case {c} ({v}, dx = {dx:g} m) stopped by signal at step "
+                                                    f"{st['steps']}; the same command continues it")
                 st = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
                 row = {"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top, "what": CASES[c][2],
                        "particles": st.get("particles"),

@@ -96,7 +96,10 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
             elif _needs_run(d):
                 resume = (d / "checkpoint.npz").exists()
                 scene = scene_for(v, r, tstar_end, d, overrides)
-                run_scene(scene, progress=progress, resume=resume)
+                st = run_scene(scene, progress=progress, resume=resume)
+                if st.get("signal"):  # stop here: the same command continues from the checkpoint
+                    raise KeyboardInterrupt(f"{v} l/dx = {r} stopped by signal at step {st['steps']}; "
+                                            f"the same command continues it")
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())
             # wall time and rate over every call that made the run (an older summary has only its last call's)

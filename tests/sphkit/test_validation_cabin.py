@@ -106,3 +106,19 @@ def test_two_widths_report_how_much_the_heel_changes(tmp_path, capsys):
     assert e["width"] == 100.0 and e["heel_diff_max_deg"] == pytest.approx(1.0, abs=0.02)
     assert (tmp_path / "metrics_extent_w70-100_air8.json").exists() and not (tmp_path / "metrics.json").exists()
     assert "width 100 m" in capsys.readouterr().out
+
+
+def test_a_case_stopped_by_a_signal_stops_the_command(tmp_path, monkeypatch):
+    """SIGTERM during case 1 checkpoints it and ends ``validate``: case 2 is not started (a stop is a stop)."""
+    import sphkit.runner
+
+    started = []
+
+    def fake_run(scene, **kw):
+        started.append(scene.name)
+        return {"signal": 15, "steps": 7}
+
+    monkeypatch.setattr(sphkit.runner, "run_scene", fake_run)
+    with pytest.raises(KeyboardInterrupt, match="case 1 .*stopped by signal at step 7"):
+        cabin.validate([0.4], ["1", "2"], ["riemann"], end=0.01, out=tmp_path, progress=False)
+    assert started == ["cabin-single"]
