@@ -22,21 +22,32 @@ print(fingerprint(run.py_func), sum(run.stats.cache_hits.values()),
 """
 
 
+def _start(env):
+    return subprocess.Popen([sys.executable, "-c", SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "NUMBA_NUM_THREADS": "1", **env})
+
+
+def _result(proc):
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    return out.split()
+
+
 def _run(env):
-    r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600,
-                       env={**os.environ, "NUMBA_NUM_THREADS": "1", **env})
-    assert r.returncode == 0, r.stderr
-    return r.stdout.split()
+    return _result(_start(env))
 
 
 def test_second_process_loads_the_cache_with_the_same_result(tmp_path):
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    # the result does not depend on the thread count, bit for bit: processes 3 and 4 compile afresh
+    # (SPHKIT_CACHE=0), so that a cache written between them cannot be the reason for a difference; they run
+    # beside the first two, which write and read their own cache
+    p3 = _start({"SPHKIT_CACHE": "0"})
     fp1, hits1, res1 = _run({**env, "PYTHONHASHSEED": "1"})
+    p4 = _start({"SPHKIT_CACHE": "0", "NUMBA_NUM_THREADS": "2"})
     fp2, hits2, res2 = _run({**env, "PYTHONHASHSEED": "2"})  # another hash seed: sets order differently
-    fp3, hits3, res3 = _run({"SPHKIT_CACHE": "0"})
-    # the result does not depend on the thread count, bit for bit: both of these processes compile afresh
-    # (SPHKIT_CACHE=0), so that a cache written between them cannot be the reason for a difference
-    fp4, hits4, res4 = _run({"SPHKIT_CACHE": "0", "NUMBA_NUM_THREADS": "2"})
+    fp3, hits3, res3 = _result(p3)
+    fp4, hits4, res4 = _result(p4)
     assert fp1 == fp2 == fp3 == fp4
     assert int(hits2) >= 1  # the fluid pass came from the cache
     assert int(hits3) == int(hits4) == 0
