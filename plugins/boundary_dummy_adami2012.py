@@ -66,8 +66,6 @@ class DummyAdami(BoundaryModel):
         return state
 
     def make(self, ctx):
-        if self.wall_state == "per-phase":
-            return self._make_per_phase(ctx)
         w = ctx.w
         wall_eos = ctx.phases[ctx.wall_phase]
         gx, gz = ctx.gravity
@@ -76,14 +74,14 @@ class DummyAdami(BoundaryModel):
         _, density = wall_eos.make()
 
         @jit
-        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
+        def eq14(i, j, rx, rz, r, d):
+            """Wall i, fluid j: (V_j W_bj, V_j W_bj [P_j + rho_j (a_b - g) . r_bj]), r_bj = x_j - x_b = -(rx, rz)."""
             vw = d.mass[j] / d.rho[j] * w(r)
-            # (a_b - g) . r_bj with r_bj = x_j - x_b = -(rx, rz)
             dot = -(d.bacc[i, 0] - gx) * rx - (d.bacc[i, 1] - gz) * rz
-            return vw, vw * (d.p[j] + d.rho[j] * dot), 0.0  # Eq. 14
+            return vw, vw * (d.p[j] + d.rho[j] * dot)  # Eq. 14
 
         @jit
-        def finalize(i, s0, s1, s2, d):
+        def mixed_state(i, s0, s1, d):
             p = s1 / s0 if s0 > 0.0 else p_rest
             if p < p_min:
                 p = p_min
@@ -91,22 +89,30 @@ class DummyAdami(BoundaryModel):
             d.rho[i] = density(p)  # Eq. 17
             d.drho[i] = 0.0
 
+        if self.wall_state == "per-phase":
+            return self._make_per_phase(ctx, eq14, mixed_state, p_min)
+
+        @jit
+        def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
+            vw, q = eq14(i, j, rx, rz, r, d)
+            return vw, q, 0.0
+
+        @jit
+        def finalize(i, s0, s1, s2, d):
+            mixed_state(i, s0, s1, d)
+
         return [Contribution(WALLS, pair=pair, finalize=finalize, label=self.name, reads=("mass", "rho", "p", "bacc"),
                              writes=("p", "rho", "drho"))]
 
-    def _make_per_phase(self, ctx):
+    def _make_per_phase(self, ctx, eq14, mixed_state, p_min):
+        """The walls pass with one state per phase besides the mixed one (``eq14`` and ``mixed_state``: make's)."""
         if len(ctx.phases) > 2:
             raise ValueError(f"boundary.wall_state = 'per-phase': {len(ctx.phases)} phases; allowed: at most 2 "
                              f"(or wall_state = 'mixed')")
-        w = ctx.w
-        gx, gz = ctx.gravity
         kw, kwp, kp, kr = (ctx.field_index(f"adami_{q}0") for q in ("w", "wp", "p", "rho"))
         eos = list(ctx.phases) + [ctx.phases[-1]] * (2 - len(ctx.phases))
         rest0, rest1 = (float(e.pressure_np(e.rho0)) for e in eos)
         density0, density1 = eos[0].make()[1], eos[1].make()[1]
-        wall_density = ctx.phases[ctx.wall_phase].make()[1]
-        p_rest = float(ctx.phases[ctx.wall_phase].pressure_np(ctx.phases[ctx.wall_phase].rho0))
-        p_min = 0.0 if self.clamp_negative else -np.inf
         # wall particles carry the wall phase's mass: phase k's density rho_k(p) is handed over as
         # rho_k(p) rho_wall0 / rho_k0, so that the volume m_w / rho is phase k's, V = dx^2 rho_k0 / rho_k(p)
         rho_wall0 = float(ctx.phases[ctx.wall_phase].rho0)
@@ -120,25 +126,18 @@ class DummyAdami(BoundaryModel):
 
         @jit
         def pair(i, j, rx, rz, r, r2, gwx, gwz, d):
-            vw = d.mass[j] / d.rho[j] * w(r)
-            dot = -(d.bacc[i, 0] - gx) * rx - (d.bacc[i, 1] - gz) * rz
-            q = vw * (d.p[j] + d.rho[j] * dot)  # Eq. 14, one phase's terms
-            k = d.phase[j]
-            d.extra[i, kw + k] += vw  # i's own fields: race-free
+            vw, q = eq14(i, j, rx, rz, r, d)
+            k = d.phase[j]  # one phase's terms, into i's own fields: race-free
+            d.extra[i, kw + k] += vw
             d.extra[i, kwp + k] += q
             return vw, q, 0.0
 
         @jit
         def finalize(i, s0, s1, s2, d):
-            p = s1 / s0 if s0 > 0.0 else p_rest  # the mixed state, for output and readers of d.p
-            d.p[i] = max(p, p_min)
-            d.rho[i] = wall_density(d.p[i])
-            d.drho[i] = 0.0
+            mixed_state(i, s0, s1, d)  # for output and readers of d.p
             e = d.extra
-            p0 = e[i, kwp] / e[i, kw] if e[i, kw] > 0.0 else rest0
-            p1 = e[i, kwp + 1] / e[i, kw + 1] if e[i, kw + 1] > 0.0 else rest1
-            p0 = max(p0, p_min)
-            p1 = max(p1, p_min)
+            p0 = max(e[i, kwp] / e[i, kw] if e[i, kw] > 0.0 else rest0, p_min)
+            p1 = max(e[i, kwp + 1] / e[i, kw + 1] if e[i, kw + 1] > 0.0 else rest1, p_min)
             e[i, kp] = p0
             e[i, kp + 1] = p1
             e[i, kr] = density0(p0) * scale0  # Eq. 17 with each phase's EOS, as a density of the wall's mass

@@ -143,6 +143,14 @@ class Run:
         self.scene, self.solver, self.out, self.probes = scene, solver, out, probes
 
 
+def raise_if_signalled(stats: dict, what: str, where: str = ""):
+    """End a command that runs several scenes (``sphkit validate``) when one of them was stopped by a signal:
+    its checkpoint is written, and the same command continues it."""
+    if stats.get("signal"):
+        raise KeyboardInterrupt(f"{what} stopped by signal at step {stats['steps']}; the same command continues it"
+                                + (f" from {where}" if where else ""))
+
+
 def run_scene(scene, progress: bool = True, threads: int | None = None, png: bool | None = None,
               resume: bool = False, observers=(), label: str | None = None,
               continue_hint: str | None = None) -> dict:

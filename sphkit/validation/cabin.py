@@ -290,7 +290,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     """Print the cost of every run ("case N"), run what is missing (continuing from checkpoints), then tabulate,
     check the findings and chart every run there is. ``widths`` and ``air_tops`` (lists) run each case in each
     domain width and air layer and report how much the heel and the flood change (the first is the reference)."""
-    from ..runner import run_scene
+    from ..runner import raise_if_signalled, run_scene
     from .dam_break import skip_note
 
     out = Path(out)
@@ -327,9 +327,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                                           _given(air_top, DEFAULT_AIR_TOP), overrides)
                         st = run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
                                        label=f"case {c}")
-                        if st.get("signal"):  # stop here: the same command continues from the checkpoint
-                            raise KeyboardInterrupt(f"case {c} ({v}, dx = {dx:g} m) stopped by signal at step "
-                                                    f"{st['steps']}; the same command continues it")
+                        raise_if_signalled(st, f"case {c} ({v}, dx = {dx:g} m)")
                 st = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
                 row = {"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top, "what": CASES[c][2],
                        "particles": st.get("particles"),

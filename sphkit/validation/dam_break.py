@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import REFERENCE_RATE, Observer
+from ..runner import REFERENCE_RATE, Observer, raise_if_signalled
 
 H_W = 0.6
 G = 9.81
@@ -111,9 +111,7 @@ def run_variant(variant, resolution, tstar_end, out: Path, progress=False, check
                    observers=observers,
                    label=f"{variant} h_w/dx={resolution}",
                    continue_hint="the same command continues it")
-    if st["signal"]:
-        raise KeyboardInterrupt(f"{variant} h_w/dx={resolution} stopped by signal at step {st['steps']}; "
-                                f"the same command continues it from {ckpt}")
+    raise_if_signalled(st, f"{variant} h_w/dx={resolution}", ckpt)
     stats = {**st, "wall_s": st["wall_s_total"], "particle_steps_per_s": st["particle_steps_per_s_total"],
              "variant": variant, "resolution": resolution}
     atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))

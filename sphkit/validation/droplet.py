@@ -100,7 +100,7 @@ class _DropRecord(_Sampled):
 
 def run_variant(variant, resolution, out: Path, progress=False, overrides=None):
     from ..output import atomic_write_text
-    from ..runner import CHECKPOINT, run_scene
+    from ..runner import CHECKPOINT, raise_if_signalled, run_scene
 
     out.mkdir(parents=True, exist_ok=True)
     scene = scene_for(variant, resolution, out, overrides)
@@ -108,8 +108,7 @@ def run_variant(variant, resolution, out: Path, progress=False, overrides=None):
     st = run_scene(scene, progress=progress, resume=ckpt.exists() and not (out / "stats.json").exists(),
                    observers=[_DropRecord(every=0.0025)], label=f"droplet {variant} R/dx={resolution}",
                    continue_hint="the same command continues it")
-    if st["signal"]:
-        raise KeyboardInterrupt(f"droplet {variant} R/dx={resolution} stopped by signal; the same command continues it")
+    raise_if_signalled(st, f"droplet {variant} R/dx={resolution}")
     stats = {**st, "wall_s": st["wall_s_total"], "particle_steps_per_s": st["particle_steps_per_s_total"],
              "variant": variant, "resolution": resolution}
     atomic_write_text(out / "stats.json", json.dumps(stats, indent=1))

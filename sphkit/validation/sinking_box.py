@@ -63,7 +63,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
     costing more than ``max_cost`` particle-steps is not started (or continued); if an earlier session left
     part of it, that part is charted and tabulated (``stopped_by`` says so). ``overrides`` (scene fields, e.g.
     ``{"cfl": 0.2}``) apply to every run: give such a study its own ``out``."""
-    from ..runner import run_scene
+    from ..runner import raise_if_signalled, run_scene
     from .dam_break import skip_note
 
     out = Path(out)
@@ -97,9 +97,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
                 resume = (d / "checkpoint.npz").exists()
                 scene = scene_for(v, r, tstar_end, d, overrides)
                 st = run_scene(scene, progress=progress, resume=resume)
-                if st.get("signal"):  # stop here: the same command continues from the checkpoint
-                    raise KeyboardInterrupt(f"{v} l/dx = {r} stopped by signal at step {st['steps']}; "
-                                            f"the same command continues it")
+                raise_if_signalled(st, f"{v} l/dx = {r}")
             runs[(v, r)] = load(d)
             st = json.loads((d / "summary.json").read_text())
             # wall time and rate over every call that made the run (an older summary has only its last call's)
