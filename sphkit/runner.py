@@ -371,7 +371,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     stats["wall_s_total"] = wall_before + wall
     stats["particle_steps_per_s_total"] = p.n * solver.step_count / stats["wall_s_total"] \
         if stats["wall_s_total"] > 0 else float("nan")
-    stats.update(scene=scene.name, build_s=t_build, threads=_threads(), ok=ok, error=error,
+    stats.update(scene=scene.name, time=solver.time, end_time=scene.end_time, build_s=t_build, threads=_threads(), ok=ok, error=error,
                  signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
                  warnings=[w[1] for w in solver.warnings[:20]])
     if png if png is not None else scene.output.png:

@@ -316,7 +316,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
             for c, (width, air_top) in itertools.product(cases, extents):
                 key = (v, dx, c, width, air_top)
                 d = run_dir(out, v, dx, c, width, air_top)
-                if _needs_run(d):
+                if _needs_run(d, end):
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
                                         "not_run": skip_note(cost[key], max_cost)})
@@ -427,12 +427,21 @@ def _given(value, default):
     return None if value == default else value
 
 
-def _needs_run(d: Path) -> bool:
+def _needs_run(d: Path, end: float) -> bool:
+    """A run is missing when it has no summary, stopped short of ``end`` (it continues from its checkpoint with
+    the new end) or stopped by anything but a health check."""
     f = d / "summary.json"
     if not f.exists():
         return True
     st = json.loads(f.read_text())
-    return not (st.get("ok") or (st.get("error") or "").startswith("health check"))
+    if (st.get("error") or "").startswith("health check"):
+        return False
+    if "end_time" in st:
+        reached = st["end_time"]
+    else:  # a summary written before it carried the end time: the scene's, written when that run started
+        scene = d / "scene.json"
+        reached = json.loads(scene.read_text()).get("end_time", end) if scene.exists() else end
+    return not st.get("ok") or reached < end * (1 - 1e-9)
 
 
 # --------------------------------------------------------------------------- charts

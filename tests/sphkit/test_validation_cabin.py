@@ -62,7 +62,8 @@ def _fake(d, heel_amp, flood_rate, deck=(), v_peak=(), pocket_at=None, t_end=15.
         lines.append(",".join(f"{x:.6g}" for x in vals))
     (d / "flooding.csv").write_text("\n".join(lines) + "\n")
     (d / "summary.json").write_text(json.dumps({"particles": 100, "steps": 10, "wall_s": 1.0,
-                                                "particle_steps_per_s": 1000.0, "ok": True}))
+                                                "particle_steps_per_s": 1000.0, "ok": True,
+                                                "end_time": t_end}))
 
 
 def test_findings_are_measured_from_the_runs(tmp_path, capsys):
@@ -122,3 +123,20 @@ def test_a_case_stopped_by_a_signal_stops_the_command(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt, match="case 1 .*stopped by signal at step 7"):
         cabin.validate([0.4], ["1", "2"], ["riemann"], end=0.01, out=tmp_path, progress=False)
     assert started == ["cabin-single"]
+
+
+def test_a_case_run_to_an_earlier_end_is_continued(tmp_path):
+    """A case that finished at t = 10 s is missing for --end 15 (it continues from its checkpoint) and not for
+    --end 10; a summary without the end time reads the scene's; a health-check stop is final."""
+    d = tmp_path / "case1"
+    d.mkdir()
+    assert cabin._needs_run(d, 15.0)  # no summary
+    (d / "summary.json").write_text(json.dumps({"ok": True, "error": None, "end_time": 10.0}))
+    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 10.0)
+    (d / "summary.json").write_text(json.dumps({"ok": True, "error": None}))
+    (d / "scene.json").write_text(json.dumps({"end_time": 10.0}))
+    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 8.0)
+    (d / "summary.json").write_text(json.dumps({"ok": False, "error": "health check 'outside' failed", "end_time": 10}))
+    assert not cabin._needs_run(d, 15.0)
+    (d / "summary.json").write_text(json.dumps({"ok": False, "error": "stopped by signal SIGTERM", "end_time": 15}))
+    assert cabin._needs_run(d, 15.0)
