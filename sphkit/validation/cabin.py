@@ -437,11 +437,12 @@ def _needs_run(d: Path, end: float) -> bool:
     if (st.get("error") or "").startswith("health check"):
         return False
     if "end_time" in st:
-        reached = st["end_time"]
-    else:  # a summary written before it carried the end time: the scene's, written when that run started
-        scene = d / "scene.json"
-        reached = json.loads(scene.read_text()).get("end_time", end) if scene.exists() else end
-    return not st.get("ok") or reached < end * (1 - 1e-9)
+        reached, tol = st["end_time"], 1e-9 * end
+    elif "steps" in st and "dt" in st:  # a summary written before it carried the end time (fixed dt)
+        reached, tol = st["steps"] * st["dt"], st["dt"]
+    else:
+        reached, tol = end, 0.0
+    return not st.get("ok") or reached < end - tol
 
 
 # --------------------------------------------------------------------------- charts

@@ -127,15 +127,14 @@ def test_a_case_stopped_by_a_signal_stops_the_command(tmp_path, monkeypatch):
 
 def test_a_case_run_to_an_earlier_end_is_continued(tmp_path):
     """A case that finished at t = 10 s is missing for --end 15 (it continues from its checkpoint) and not for
-    --end 10; a summary without the end time reads the scene's; a health-check stop is final."""
+    --end 10; a summary without the end time reads steps x dt; a health-check stop is final."""
     d = tmp_path / "case1"
     d.mkdir()
     assert cabin._needs_run(d, 15.0)  # no summary
     (d / "summary.json").write_text(json.dumps({"ok": True, "error": None, "end_time": 10.0}))
     assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 10.0)
-    (d / "summary.json").write_text(json.dumps({"ok": True, "error": None}))
-    (d / "scene.json").write_text(json.dumps({"end_time": 10.0}))
-    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 8.0)
+    (d / "summary.json").write_text(json.dumps({"ok": True, "error": None, "steps": 1000, "dt": 0.01}))
+    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 10.0) and not cabin._needs_run(d, 10.005)
     (d / "summary.json").write_text(json.dumps({"ok": False, "error": "health check 'outside' failed", "end_time": 10}))
     assert not cabin._needs_run(d, 15.0)
     (d / "summary.json").write_text(json.dumps({"ok": False, "error": "stopped by signal SIGTERM", "end_time": 15}))
