@@ -13,6 +13,7 @@ def sphkit_register(registry):
         boundary_dummy_adami2012 as bda,
         boundary_dynamic_crespo2007 as bdc,
         boundary_mirror_zhang2017 as bmz,
+        contact_spring_dashpot_cundall1979 as csd,
         density_diffusion_antuono2010 as dda,
         density_diffusion_molteni2009 as ddm,
         eos_linear_morris1997 as el,
@@ -65,3 +66,4 @@ def sphkit_register(registry):
     registry.add_term(dda.DensityDiffusionAntuono2010)
     registry.add_term(tc.TransportCorrectionZhang2021)
     registry.add_term(st.SurfaceTensionCSF)
+    registry.add_term(csd.ContactSpringDashpotCundall1979)

@@ -151,11 +151,32 @@ def raise_if_signalled(stats: dict, what: str, where: str = ""):
                                 + (f" from {where}" if where else ""))
 
 
+def scene_changes(before: dict, scene) -> list[str]:
+    """The fields (dotted paths) in which ``scene`` differs from the scene dump ``before`` (what
+    :func:`scene_fingerprint` covers), each as ``path: old -> new``."""
+    def flat(d, prefix=""):
+        out = {}
+        for k, v in d.items():
+            if isinstance(v, dict):
+                out.update(flat(v, f"{prefix}{k}."))
+            else:
+                out[f"{prefix}{k}"] = v
+        return out
+
+    now = scene.model_dump(mode="json")
+    a, b = ({k: v for k, v in flat(d).items() if not k.startswith("output.") and k != "end_time"}
+            for d in (before, now))
+    return [f"{k}: {json.dumps(a.get(k))} -> {json.dumps(b.get(k))}" for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)]
+
+
 def run_scene(scene, progress: bool = True, threads: int | None = None, png: bool | None = None,
               resume: bool = False, observers=(), label: str | None = None,
-              continue_hint: str | None = None) -> dict:
+              continue_hint: str | None = None, resume_changed: bool = False) -> dict:
     """Build and run ``scene`` into ``scene.output.dir``; ``resume`` continues from its checkpoint.
-    Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
+    ``resume_changed`` continues it even when the scene is not the one that wrote the checkpoint (for a change
+    that cannot have acted before it, such as a contact term when nothing touched): the changed fields are
+    printed and kept in the summary's ``scene_changes``. Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
     of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
     (resumes included)."""
     from .output import VTUSeries, atomic_write_text, between, keep_state, snapshot_png
@@ -201,13 +222,22 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     ckpt_path = out / CHECKPOINT
     body_rows = []
     fingerprint = scene_fingerprint(scene)
+    changes_made = []
     if resume:
         st = read_checkpoint(ckpt_path)
+        changes_made = list(st.get("scene_changes", []))
         if st.get("fingerprint", fingerprint) != fingerprint:
-            raise ValueError(f"checkpoint {ckpt_path} was written by another scene than {scene.name!r} (its "
-                             f"fingerprint {st['fingerprint']} differs from {fingerprint}: the geometry, physics or "
-                             f"scheme changed); start a fresh run in another directory")
+            if not resume_changed:
+                raise ValueError(f"checkpoint {ckpt_path} was written by another scene than {scene.name!r} (its "
+                                 f"fingerprint {st['fingerprint']} differs from {fingerprint}: the geometry, physics "
+                                 f"or scheme changed); start a fresh run in another directory")
+            before = out / "scene.json"
+            changed = scene_changes(json.loads(before.read_text()), scene) if before.exists() else ["(no scene.json)"]
+            print(f"warning: continuing {ckpt_path} under a changed scene: {'; '.join(changed)}")
+            atomic_write_text(before, scene.model_dump_json(indent=1))
         solver.load_state(st)
+        if st.get("fingerprint", fingerprint) != fingerprint:
+            changes_made.append({"step": solver.step_count, "time": solver.time, "changed": changed})
         sched.update(st["schedule"])
         if series is not None:
             series.entries = [tuple(e) for e in st["series"]]
@@ -226,7 +256,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
           f"scheme {solver.scheme}")
 
     def extra():
-        return {"fingerprint": fingerprint, "schedule": dict(sched), "series": series.entries if series else [],
+        return {"fingerprint": fingerprint, "scene_changes": changes_made, "schedule": dict(sched), "series": series.entries if series else [],
                 "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
                 "wall_s_total": wall_before + time.perf_counter() - t_run,
                 "observers": {o.name: o.state() for o in observers}}
@@ -371,6 +401,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     stats["wall_s_total"] = wall_before + wall
     stats["particle_steps_per_s_total"] = p.n * solver.step_count / stats["wall_s_total"] \
         if stats["wall_s_total"] > 0 else float("nan")
+    if changes_made:
+        stats["scene_changes"] = changes_made
     stats.update(scene=scene.name, time=solver.time, end_time=scene.end_time, build_s=t_build, threads=_threads(), ok=ok, error=error,
                  signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
                  warnings=[w[1] for w in solver.warnings[:20]])

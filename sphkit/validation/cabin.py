@@ -43,7 +43,7 @@ _PAPER_WATER = {"name": "tait", "rho0": 1000.0, "gamma": 7.0, "sound_speed": 62.
 _PAPER_SCHEME = {"scheme.formulation": "volume",
                  "scheme.viscosity": {"name": "monaghan-artificial", "alpha": 0.03, "walls": "free-slip"},
                  "scheme.boundary": {"name": "dummy-adami", "layers": 3},
-                 "scheme.filter": {"name": "shepard", "every": 20}, "scheme.terms": [], "cfl": 0.1}
+                 "scheme.filter": {"name": "shepard", "every": 20}, "cfl": 0.1}
 #: variant -> {scene name -> overrides}. ``riemann``: the scenes as they are (the two-phase Riemann-SPH with physical
 #: air); ``paper``: Cao et al.'s scheme (Tait with one B, c_a = 12.5 c_w, cohesion chi = 0.5, P0 = 1000 Pa, the
 #: volume formulation, Monaghan's viscosity alpha = 0.03, Adami's dummy particles, Shepard every 20 steps)
@@ -58,6 +58,9 @@ VARIANTS = {
         "cabin-single": {**_PAPER_SCHEME, "phases.water.eos": _PAPER_WATER},
     },
 }
+#: variant -> the scenes' terms it leaves out (the paper's scheme has no transport correction; it keeps the
+#: scenes' contact of the hull with the walls)
+DROPPED_TERMS = {"paper": ("transport-correction",)}
 
 
 #: the scenes' own domain width and air layer's top [m]: a run with these values has no tag in its folder's name
@@ -88,6 +91,10 @@ def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=N
     else:
         over["bodies.0.deck_openings"] = [{"center": c, "width": w} for c, w in deck]
     scene = load_scene(name, over)
+    if DROPPED_TERMS.get(variant):
+        data = scene.model_dump()
+        data["scheme"]["terms"] = [t for t in data["scheme"]["terms"] if t["name"] not in DROPPED_TERMS[variant]]
+        scene = type(scene).model_validate(data)
     if width or air_top:
         data = scene.model_dump()
         lo, hi = list(data["domain"]["min"]), list(data["domain"]["max"])
@@ -286,7 +293,7 @@ def findings(rows: dict) -> list[dict]:
 
 # --------------------------------------------------------------------------- the command
 def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=True, dry_run=False, max_cost=None,
-             widths=None, air_tops=None, overrides=None):
+             widths=None, air_tops=None, overrides=None, resume_changed=False):
     """Print the cost of every run ("case N"), run what is missing (continuing from checkpoints), then tabulate,
     check the findings and chart every run there is. ``widths`` and ``air_tops`` (lists) run each case in each
     domain width and air layer and report how much the heel and the flood change (the first is the reference)."""
@@ -326,7 +333,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                         scene = scene_for(c, v, dx, end, d, _given(width, DEFAULT_WIDTH),
                                           _given(air_top, DEFAULT_AIR_TOP), overrides)
                         st = run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists(),
-                                       label=f"case {c}")
+                                       label=f"case {c}", resume_changed=resume_changed)
                         raise_if_signalled(st, f"case {c} ({v}, dx = {dx:g} m)")
                 st = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
                 row = {"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top, "what": CASES[c][2],

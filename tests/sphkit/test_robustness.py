@@ -160,3 +160,37 @@ def test_dam_break_initial_pressure_takes_the_column_from_the_scene():
     b, _ = implicit.make_particles(3, implicit.make_eos())
     assert explicit.initial_pressure["front"] == 1.2 and explicit.initial_pressure["height"] == 0.6
     np.testing.assert_array_equal(a.rho, b.rho)
+
+
+def _dropped_box(out, end, contact):
+    """A box falling onto the floor, landing at t = 0.39 s; ``contact``: with the body-wall contact term."""
+    terms = [{"name": "contact-spring-dashpot", "stiffness": 7200.0, "damping": 19.0}] if contact else []
+    return Scene.model_validate(dict(
+        name="box-drop", dx=0.05, end_time=end, domain={"min": [0, 0], "max": [8, 2]},
+        walls={"sides": ["left", "bottom"]},
+        phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 20.0}}},
+        blocks=[{"phase": "water", "min": [0, 0], "max": [0.3, 0.3]}], scheme={"terms": terms},
+        bodies=[{"name": "rigid-2d", "shape": "rectangle", "center": [6.5, 1.0], "width": 1.0, "height": 0.5,
+                 "mass": 1.0, "inertia": 0.104}],
+        output={"dir": str(out), "vtu": False, "every": 0.1}))
+
+
+def test_a_checkpoint_continues_under_a_changed_scene_only_when_asked(tmp_path):
+    """A contact term added at t = 0.2 s, before anything touched: refused without ``resume_changed``; with it
+    the run names the changed field and ends bitwise where the run that had the term from t = 0 ends."""
+    ref = run_scene(_dropped_box(tmp_path / "ref", 0.6, True), progress=False, png=False)
+    assert ref["ok"] and abs(ref["time"] - 0.6) < 1e-3
+    run_scene(_dropped_box(tmp_path / "late", 0.2, False), progress=False, png=False)
+    with pytest.raises(ValueError, match="another scene"):
+        run_scene(_dropped_box(tmp_path / "late", 0.6, True), progress=False, png=False, resume=True)
+    st = run_scene(_dropped_box(tmp_path / "late", 0.6, True), progress=False, png=False, resume=True,
+                   resume_changed=True)
+    assert st["ok"] and [c["changed"][0].split(":")[0] for c in st["scene_changes"]] == ["scheme.terms"]
+    assert st["scene_changes"][0]["time"] == pytest.approx(0.2, abs=1e-3)
+    a, b = (read_checkpoint(tmp_path / d / "checkpoint.npz") for d in ("ref", "late"))
+    assert a["step_count"] == b["step_count"]
+    for k in ("pos", "vel", "rho"):
+        np.testing.assert_array_equal(a["particles"][k], b["particles"][k])
+    assert a["bodies"] == b["bodies"]
+    # the checkpoint now belongs to the changed scene: a plain resume takes it
+    run_scene(_dropped_box(tmp_path / "late", 0.65, True), progress=False, png=False, resume=True)
