@@ -3,6 +3,10 @@ import os
 import pytest
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "2")
+if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1:
+    # pytest -n N: N worker processes share the cores; one numba thread each (two processes of two threads
+    # on two cores spin against each other). Tests of thread counts start their own processes.
+    os.environ["NUMBA_NUM_THREADS"] = "1"
 
 
 @pytest.fixture(scope="session")
