@@ -217,13 +217,22 @@ def findings(rows: dict) -> list[dict]:
         ts = ts[(ts <= f1["t"][-1]) & (ts <= f2["t"][-1])]
         ratio = np.interp(ts, f2["t"], f2["area_water"]) / np.maximum(np.interp(ts, f1["t"], f1["area_water"]), 1e-9)
         m = float(np.mean(ratio)) if len(ratio) else float("nan")
+        judged = len(ratio) and ts[-1] >= 6.0  # judged on runs that share t = 2-6 s at least
         out.append({"id": "a", "finding": "with air the flooded water is about half of that without (Fig. 13)",
-                    "measured": f"flood(case 2) / flood(case 1) over t = 2-8 s: mean {m:.2f} (range "
-                                f"{ratio.min():.2f}-{ratio.max():.2f})" if len(ratio) else "no common time",
-                    "holds": bool(0.35 <= m <= 0.65) if len(ratio) else None})
+                    "measured": (f"flood(case 2) / flood(case 1) over t = 2-{ts[-1]:g} s: mean {m:.2f} (range "
+                                 f"{ratio.min():.2f}-{ratio.max():.2f})" if len(ratio) else "no common time after 2 s")
+                                + ("" if judged else f"; the runs share t <= {min(f1['t'][-1], f2['t'][-1]):.2f} s "
+                                                     f"only (not judged: 6 s at least)"),
+                    "holds": bool(0.35 <= m <= 0.65) if judged else None})
         b1, b2 = rows["1"][1]["body"], rows["2"][1]["body"]
         t1 = rows["1"][0]["t_heel_max1"]
-        if np.isfinite(t1):
+        t_short = min(b1["time"][-1], b2["time"][-1])
+        if np.isfinite(t1) and t_short <= t1:
+            out.append({"id": "b", "finding": "air changes neither heel nor barycentre before the first maximum heel, "
+                                              "and reduces the heel after it (Figs 11-12)",
+                        "measured": f"a run ended at t = {t_short:.2f} s, before the first maximum heel without air "
+                                    f"({t1:.2f} s): not judged", "holds": None})
+        elif np.isfinite(t1):
             tt = np.linspace(0.0, t1, 50)
             dh = np.abs(np.interp(tt, b2["time"], heel_deg(b2)) - np.interp(tt, b1["time"], heel_deg(b1))).max()
             dz = np.abs(np.interp(tt, b2["time"], b2["z"]) - np.interp(tt, b1["time"], b1["z"])).max()

@@ -98,6 +98,18 @@ def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
     assert f["a"]["holds"] is False and f["f"]["holds"] is False
 
 
+def test_findings_on_a_run_that_stopped_early_are_not_judged(tmp_path):
+    """The air run stopped at t = 2.75 s (a health check), before the first maximum heel (3 s) and long before
+    t = 6 s: (a) and (b) say so and are neither held nor failed."""
+    root = tmp_path / "riemann" / "dx0.4"
+    _fake(root / "case1", 20.0, 4.0)
+    _fake(root / "case2", 20.0, 2.0, t_end=2.75)
+    res = cabin.validate([0.4], ["1", "2"], ["riemann"], out=tmp_path, progress=False, end=2.75)
+    f = {x["id"]: x for x in res["findings"]["riemann dx=0.4"]}
+    assert f["a"]["holds"] is None and "t <= 2.75 s only" in f["a"]["measured"]
+    assert f["b"]["holds"] is None and "before the first maximum" in f["b"]["measured"]
+
+
 def test_two_widths_report_how_much_the_heel_changes(tmp_path, capsys):
     root = tmp_path / "riemann" / "dx0.4"
     _fake(root / "case1", 20.0, 4.0)
