@@ -151,6 +151,29 @@ def raise_if_signalled(stats: dict, what: str, where: str = ""):
                                 + (f" from {where}" if where else ""))
 
 
+def needs_run(d: Path, end: float | None = None) -> bool:
+    """Whether a validation's run in ``d`` is missing: no summary; stopped by anything but a health check (a signal:
+    it continues from its checkpoint); or, given ``end``, finished short of it (it continues to the new end).
+    A health-check stop is final: running it again would stop there again."""
+    f = Path(d) / "summary.json"
+    if not f.exists():
+        return True
+    st = json.loads(f.read_text())
+    if (st.get("error") or "").startswith("health check"):
+        return False
+    if not st.get("ok"):
+        return True
+    if end is None:
+        return False
+    if "end_time" in st:
+        reached, tol = st["end_time"], 1e-9 * end
+    elif "steps" in st and "dt" in st:  # a summary written before it carried the end time (fixed dt)
+        reached, tol = st["steps"] * st["dt"], st["dt"]
+    else:
+        return False
+    return reached < end - tol
+
+
 def scene_changes(before: dict, scene) -> list[str]:
     """The fields (dotted paths) in which ``scene`` differs from the scene dump ``before`` (what
     :func:`scene_fingerprint` covers), each as ``path: old -> new``."""
@@ -176,8 +199,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     """Build and run ``scene`` into ``scene.output.dir``; ``resume`` continues from its checkpoint.
     ``resume_changed`` continues it even when the scene is not the one that wrote the checkpoint (for a change
     that cannot have acted before it, such as a contact term when nothing touched): the changed fields are
-    printed and kept in the summary's ``scene_changes``. Returns the summary (also written as ``summary.json``): ``wall_s`` and ``particle_steps_per_s``
-    of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
+    printed and kept in the summary's ``scene_changes``. Returns the summary (also written as
+    ``summary.json``): ``wall_s`` and ``particle_steps_per_s`` of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
     (resumes included)."""
     from .output import VTUSeries, atomic_write_text, between, keep_state, snapshot_png
     from .probes import ProbeSet
@@ -226,6 +249,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     if resume:
         st = read_checkpoint(ckpt_path)
         changes_made = list(st.get("scene_changes", []))
+        changed = None
         if st.get("fingerprint", fingerprint) != fingerprint:
             if not resume_changed:
                 raise ValueError(f"checkpoint {ckpt_path} was written by another scene than {scene.name!r} (its "
@@ -236,7 +260,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
             print(f"warning: continuing {ckpt_path} under a changed scene: {'; '.join(changed)}")
             atomic_write_text(before, scene.model_dump_json(indent=1))
         solver.load_state(st)
-        if st.get("fingerprint", fingerprint) != fingerprint:
+        if changed is not None:
             changes_made.append({"step": solver.step_count, "time": solver.time, "changed": changed})
         sched.update(st["schedule"])
         if series is not None:
@@ -256,8 +280,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
           f"scheme {solver.scheme}")
 
     def extra():
-        return {"fingerprint": fingerprint, "scene_changes": changes_made, "schedule": dict(sched), "series": series.entries if series else [],
-                "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
+        return {"fingerprint": fingerprint, "scene_changes": changes_made, "schedule": dict(sched),
+                "series": series.entries if series else [], "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
                 "wall_s_total": wall_before + time.perf_counter() - t_run,
                 "observers": {o.name: o.state() for o in observers}}
 
@@ -403,8 +427,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         if stats["wall_s_total"] > 0 else float("nan")
     if changes_made:
         stats["scene_changes"] = changes_made
-    stats.update(scene=scene.name, time=solver.time, end_time=scene.end_time, build_s=t_build, threads=_threads(), ok=ok, error=error,
-                 signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
+    stats.update(scene=scene.name, time=solver.time, end_time=scene.end_time, build_s=t_build, threads=_threads(),
+                 ok=ok, error=error, signal=received[0] if received else None, pvd=str(series.pvd_path) if series else None,
                  warnings=[w[1] for w in solver.warnings[:20]])
     if png if png is not None else scene.output.png:
         try:

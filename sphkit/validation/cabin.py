@@ -306,7 +306,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     """Print the cost of every run ("case N"), run what is missing (continuing from checkpoints), then tabulate,
     check the findings and chart every run there is. ``widths`` and ``air_tops`` (lists) run each case in each
     domain width and air layer and report how much the heel and the flood change (the first is the reference)."""
-    from ..runner import raise_if_signalled, run_scene
+    from ..runner import needs_run, raise_if_signalled, run_scene
     from .dam_break import skip_note
 
     out = Path(out)
@@ -332,7 +332,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
             for c, (width, air_top) in itertools.product(cases, extents):
                 key = (v, dx, c, width, air_top)
                 d = run_dir(out, v, dx, c, width, air_top)
-                if _needs_run(d, end):
+                if needs_run(d, end):
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
                                         "not_run": skip_note(cost[key], max_cost)})
@@ -441,24 +441,6 @@ def markdown_table(table) -> str:
 
 def _given(value, default):
     return None if value == default else value
-
-
-def _needs_run(d: Path, end: float) -> bool:
-    """A run is missing when it has no summary, stopped short of ``end`` (it continues from its checkpoint with
-    the new end) or stopped by anything but a health check."""
-    f = d / "summary.json"
-    if not f.exists():
-        return True
-    st = json.loads(f.read_text())
-    if (st.get("error") or "").startswith("health check"):
-        return False
-    if "end_time" in st:
-        reached, tol = st["end_time"], 1e-9 * end
-    elif "steps" in st and "dt" in st:  # a summary written before it carried the end time (fixed dt)
-        reached, tol = st["steps"] * st["dt"], st["dt"]
-    else:
-        reached, tol = end, 0.0
-    return not st.get("ok") or reached < end - tol
 
 
 # --------------------------------------------------------------------------- charts

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..runner import needs_run as _needs_run  # a box resting on the floor stops on a health check
+
 L, G = 1.0, 1.0
 T_SCALE = math.sqrt(3 * L / G)
 #: the Riemann-SPH of Rezavand et al. 2020 (docs/methods.md, "Riemann-SPH") on the paper's multi-phase scene: their
@@ -126,16 +128,6 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
         print(f"{m['variant']} l/dx = {m['resolution']}: {m['not_run']}")
     return table + skipped
 
-
-def _needs_run(d: Path) -> bool:
-    """Run (or resume) unless a summary says the run finished or a health check stopped it (a box
-    resting on the floor stops the run by the density check; running it again would stop there again).
-    A run stopped by a signal resumes from its checkpoint."""
-    f = d / "summary.json"
-    if not f.exists():
-        return True
-    st = json.loads(f.read_text())
-    return not (st.get("ok") or (st.get("error") or "").startswith("health check"))
 
 
 def _charts(out, runs):

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from sphkit.runner import needs_run
 from sphkit.validation import cabin
 
 
@@ -142,12 +143,12 @@ def test_a_case_run_to_an_earlier_end_is_continued(tmp_path):
     --end 10; a summary without the end time reads steps x dt; a health-check stop is final."""
     d = tmp_path / "case1"
     d.mkdir()
-    assert cabin._needs_run(d, 15.0)  # no summary
+    assert needs_run(d, 15.0)  # no summary
     (d / "summary.json").write_text(json.dumps({"ok": True, "error": None, "end_time": 10.0}))
-    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 10.0)
+    assert needs_run(d, 15.0) and not needs_run(d, 10.0)
     (d / "summary.json").write_text(json.dumps({"ok": True, "error": None, "steps": 1000, "dt": 0.01}))
-    assert cabin._needs_run(d, 15.0) and not cabin._needs_run(d, 10.0) and not cabin._needs_run(d, 10.005)
+    assert needs_run(d, 15.0) and not needs_run(d, 10.0) and not needs_run(d, 10.005)
     (d / "summary.json").write_text(json.dumps({"ok": False, "error": "health check 'outside' failed", "end_time": 10}))
-    assert not cabin._needs_run(d, 15.0)
+    assert not needs_run(d, 15.0)
     (d / "summary.json").write_text(json.dumps({"ok": False, "error": "stopped by signal SIGTERM", "end_time": 15}))
-    assert cabin._needs_run(d, 15.0)
+    assert needs_run(d, 15.0)
