@@ -33,6 +33,35 @@ def estimate_seconds(particles: int, steps: int) -> float:
     return steps * (STEP_OVERHEAD_S + particles / REFERENCE_RATE)
 
 
+def measured_rate(dirs) -> tuple[float, int] | None:
+    """The median particle-steps/s of the runs in ``dirs`` that have a summary (``summary.json``, written by
+    :func:`run_scene` when a call ends; the rate of that call) and how many, or None where there is none."""
+    rates = []
+    for d in dirs:
+        f = Path(d) / "summary.json"
+        if not f.exists():
+            continue
+        try:
+            rate = json.loads(f.read_text()).get("particle_steps_per_s")
+        except (OSError, ValueError):
+            continue
+        if rate and rate > 0:
+            rates.append(float(rate))
+    return (float(np.median(rates)), len(rates)) if rates else None
+
+
+def time_note(particle_steps: float, dirs=()) -> str:
+    """'~N min at R M particle-steps/s (where R comes from)': the rate measured by the runs of the same method in
+    ``dirs`` (:func:`measured_rate`) where there are any, else :data:`REFERENCE_RATE` (the paper's scheme on the
+    reference machine; other schemes run up to 3 times slower, docs/performance.md)."""
+    got = measured_rate(dirs)
+    rate, where = ((got[0], f"the median of {got[1]} run(s) of this variant here") if got else
+                   (REFERENCE_RATE, "the paper's scheme on the 2-core reference machine; no run of this variant here"))
+    minutes = particle_steps / rate / 60
+    span = f"{minutes / 60:.1f} h" if minutes >= 90 else f"{minutes:.0f} min"
+    return f"~{span} at {rate / 1e6:.2f} M particle-steps/s, {where}"
+
+
 def write_checkpoint(path: Path, solver, extra: dict):
     """Atomically write the solver's state (temporary file, then rename)."""
     from .output import publish

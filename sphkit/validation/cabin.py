@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import REFERENCE_RATE
+from ..runner import time_note
 
 B_OPEN = 4.0  #: b, the broadside opening's height [m]
 BREADTH = 16.0  #: B [m]
@@ -72,6 +72,12 @@ def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
     air_top = None if air_top == DEFAULT_AIR_TOP else air_top
     tag = (f"-w{width:g}" if width else "") + (f"-air{air_top:g}" if air_top else "")
     return Path(out) / variant / f"dx{dx:g}" / f"case{case}{tag}"
+
+
+def _rate_dirs(out, variant, dx, case):
+    """The runs whose rate stands for this one's: the same variant, dx and scene (one phase or two) in ``out``."""
+    scene = CASES[case][0]
+    return [run_dir(out, variant, dx, c) for c in CASES if CASES[c][0] == scene]
 
 
 def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=None):
@@ -322,8 +328,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     where = "" if (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP) else \
                         f" (width {width:g} m, air to {air_top:g} m)"
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                      f"{n * steps:.3g} particle-steps (~{n * steps / REFERENCE_RATE / 60:.0f} min at "
-                      f"{REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c))})")
     if dry_run:
         return None
     table, skipped, data, other = [], [], {}, {}
@@ -335,7 +340,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 if needs_run(d, end):
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
-                                        "not_run": skip_note(cost[key], max_cost)})
+                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c))})
                         if not (d / "bodies.csv").exists():
                             continue
                     else:

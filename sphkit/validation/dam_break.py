@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import REFERENCE_RATE, Observer, raise_if_signalled
+from ..runner import REFERENCE_RATE, Observer, raise_if_signalled, time_note
 
 H_W = 0.6
 G = 9.81
@@ -336,9 +336,8 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
 
 
 
-def skip_note(cost, max_cost):
-    return (f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {cost / REFERENCE_RATE / 3600:.1f} h "
-            f"at {REFERENCE_RATE / 1e6:.2f} M particle-steps/s)")
+def skip_note(cost, max_cost, rate_dirs=()):
+    return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs)})"
 
 
 def sweep_specs(todo, tstar_end, overrides=None):
@@ -373,7 +372,8 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
         for v in variants:
             n, steps = estimate(v, r, tstar_end, overrides)
             plan.append((r, v, n, steps))
-            print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps")
+            print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps "
+                  f"({time_note(n * steps, sorted(out.glob(f'res*/{v}')))})")
     if dry_run:
         return plan
     table, skipped = [], []
@@ -393,7 +393,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             d = res_dir / v
             if not (d / "stats.json").exists():
                 if max_cost and cost[(r, v)] > max_cost:
-                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost)})
+                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost, sorted(out.glob(f"res*/{v}")))})
                     continue
                 run_variant(v, r, tstar_end, d, progress=progress, overrides=overrides)
             runs[v] = load_run(d)

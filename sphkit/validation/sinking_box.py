@@ -92,7 +92,7 @@ def validate(resolutions, variants, tstar_end=2.5, out="out/validate-sinking-box
         for v in variants:
             d = out / f"{v}-res{r}"
             if _needs_run(d) and max_cost and cost[(v, r)] > max_cost:
-                skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(v, r)], max_cost)})
+                skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(v, r)], max_cost, sorted(out.glob(f"{v}-res*")))})
                 if not (d / "summary.json").exists():
                     continue
             elif _needs_run(d):
