@@ -175,8 +175,30 @@ class RiemannRezavand2020(Formulation):
             s = -2.0 * pstar * v_j / rho_i
             return 2.0 * rho_i * (u_l - ustar) * ngw * v_j, s * gwx, s * gwz
 
+        @jit
+        def term_both(a, b, rx, rz, r, r2, gwx, gwz, d):  # one Riemann problem for both directions
+            if d.kind[a] != FLUID or d.kind[b] != FLUID:
+                a0, a1, a2 = term(a, b, rx, rz, r, r2, gwx, gwz, d)
+                b0, b1, b2 = term(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)
+                return a0, a1, a2, b0, b1, b2
+            nx = -rx / r
+            nz = -rz / r
+            rho_a = d.rho[a]
+            rho_b = d.rho[b]
+            u_a = d.vel[a, 0] * nx + d.vel[a, 1] * nz
+            u_b = d.vel[b, 0] * nx + d.vel[b, 1] * nz
+            v_a = d.mass[a] / rho_a
+            v_b = d.mass[b] / rho_b
+            ngw = nx * gwx + nz * gwz  # the same seen from b: (-n) . (-grad W)
+            # seen from b the problem is mirrored: U*_ba = -U*_ab, P*_ba = P*_ab (the same operations, exactly)
+            ustar, pstar = riemann(rho_a, d.p[a], d.c[a], u_a, rho_b, d.p[b], d.c[b], u_b)
+            sa = -2.0 * pstar * v_b / rho_a
+            sb = -2.0 * pstar * v_a / rho_b
+            return (2.0 * rho_a * (u_a - ustar) * ngw * v_b, sa * gwx, sa * gwz,
+                    2.0 * rho_b * (-u_b + ustar) * ngw * v_a, -(sb * gwx), -(sb * gwz))
+
         out = [pressure_from_eos(ctx),
-               Contribution(RATES, pair=term, label=f"{self.name}: continuity and pressure gradient",
+               Contribution(RATES, pair=term, pair_both=term_both, label=f"{self.name}: continuity and pressure gradient",
                             reads=("vel", "rho", "p", "c", "mass", "phase", "bacc") + (FIELDS[:2] if mirror else ()),
                             writes=("drho", "acc"))]
         if mirror:

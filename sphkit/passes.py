@@ -13,7 +13,11 @@ loop; its ``make(ctx)`` returns :class:`Contribution` objects, each naming the p
     in a pair pass, a per-particle term added once to i's sums (a body force); in a particle pass,
     ``particle(i, d) -> None`` does the work itself;
 ``finalize(i, s0, s1, s2, d)``
-    the pass's writer: what to do with i's three sums (one per pair pass; a spec may carry it).
+    the pass's writer: what to do with i's three sums (one per pair pass; a spec may carry it);
+``pair_both(a, b, rx, rz, r, r2, gwx, gwz, d) -> (a0, a1, a2, b0, b1, b2)`` (optional)
+    both directions of a term at once, ``pair(a, b, ...)`` and ``pair(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)``,
+    for a term whose two directions share work (the Riemann solution of a pair); the symmetric loop calls it
+    where each particle is a target and the other a source. Without it both directions call ``pair``.
 
 The builder groups the contributions of one pass, fuses their pair terms into ONE function (the
 sum of the terms, each masked by the particle kinds and phases it declares) and hands it to one
@@ -89,6 +93,7 @@ class Contribution:
 
     pass_: PassSpec
     pair: Callable | None = None
+    pair_both: Callable | None = None
     particle: Callable | None = None
     finalize: Callable | None = None
     targets: tuple | None = None
@@ -101,6 +106,9 @@ class Contribution:
     writes: tuple = ()
 
     def __post_init__(self):
+        if self.pair_both is not None and (self.pair is None or self.needs is not None):
+            raise ValueError(f"{self.label or self.pass_.name}: pair_both needs a pair function of its own "
+                             "(and no 'needs')")
         if self.pairs not in PAIR_FILTERS:
             raise ValueError(f"{self.label or self.pass_.name}: pairs = {self.pairs!r}; allowed: "
                              f"{', '.join(map(repr, PAIR_FILTERS))}")
@@ -182,6 +190,70 @@ def _add_pairs(a, b):
     return both
 
 
+def _both_of(fn):
+    """Both directions of a pair term by two calls."""
+    @jit
+    def both(a, b, rx, rz, r, r2, gwx, gwz, d):
+        a0, a1, a2 = fn(a, b, rx, rz, r, r2, gwx, gwz, d)
+        b0, b1, b2 = fn(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)
+        return a0, a1, a2, b0, b1, b2
+
+    return both
+
+
+def _masked_both(both, fn, tmask: int, smask: int, pairs: str):
+    """A term's own ``both`` where (a, b) and (b, a) each pass the masks of :func:`_masked`; ``fn`` for the one
+    direction that does; zeros where neither does."""
+    test_t = tmask != _ALL_KINDS
+    test_s = smask != _ALL_KINDS
+    same = pairs == "same-phase"
+    cross = pairs == "cross-phase"
+
+    @jit
+    def masked(a, b, rx, rz, r, r2, gwx, gwz, d):
+        ka, kb = d.kind[a], d.kind[b]
+        ab = (not test_t or (tmask >> ka) & 1) and (not test_s or (smask >> kb) & 1)
+        ba = (not test_t or (tmask >> kb) & 1) and (not test_s or (smask >> ka) & 1)
+        if (same and d.phase[a] != d.phase[b]) or (cross and d.phase[a] == d.phase[b]):
+            ab = False
+            ba = False
+        if ab and ba:
+            return both(a, b, rx, rz, r, r2, gwx, gwz, d)
+        if ab:
+            a0, a1, a2 = fn(a, b, rx, rz, r, r2, gwx, gwz, d)
+            return a0, a1, a2, 0.0, 0.0, 0.0
+        if ba:
+            b0, b1, b2 = fn(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)
+            return 0.0, 0.0, 0.0, b0, b1, b2
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+    return masked
+
+
+def _add_both(x, y):
+    @jit
+    def both(a, b, rx, rz, r, r2, gwx, gwz, d):
+        a0, a1, a2, b0, b1, b2 = x(a, b, rx, rz, r, r2, gwx, gwz, d)
+        c0, c1, c2, e0, e1, e2 = y(a, b, rx, rz, r, r2, gwx, gwz, d)
+        return a0 + c0, a1 + c1, a2 + c2, b0 + e0, b1 + e1, b2 + e2
+
+    return both
+
+
+def fuse_both(fns):
+    """One jitted both-directions function returning the sum of ``fns`` (left to right)."""
+    if not fns:
+        @jit
+        def zero(a, b, rx, rz, r, r2, gwx, gwz, d):
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+        return zero
+    out = fns[0]
+    for f in fns[1:]:
+        out = _add_both(out, f)
+    return out
+
+
 def _add_particle(a, b):
     @jit
     def both(i, d):
@@ -211,12 +283,14 @@ def fuse_pairs(fns):
     return out
 
 
-def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor, real=np.float64):
-    """The executor's ``pair(i, j, rx, rz, r, d)`` and ``pair_both`` around the fused terms: r^2 and the
-    kernel gradient computed once per pair and shared by every term (and by both directions). ``real``:
+def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor, real=np.float64, fused_both=None):
+    """The executor's ``pair(i, j, rx, rz, r, d)`` and ``pair_both`` around the fused terms (``fused_both``:
+    both directions of them, default two calls of ``fused``): r^2 and the kernel gradient computed once per
+    pair and shared by every term and by both directions. ``real``:
     the float type of r_ij, r, r^2 and grad W handed to the terms (r_ij comes from float64 positions, so
     a float32 r_ij loses nothing to the positions' size)."""
     zero = real(0.0)
+    both = fused_both if fused_both is not None else _both_of(fused)
     if gradient:
         if include_self:
             @jit
@@ -240,11 +314,7 @@ def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor, real=
             rr = real(r)
             r2 = xr * xr + zr * zr
             f = factor(r2)
-            gwx = f * xr
-            gwz = f * zr
-            a0, a1, a2 = fused(a, b, xr, zr, rr, r2, gwx, gwz, d)
-            b0, b1, b2 = fused(b, a, -xr, -zr, rr, r2, -gwx, -gwz, d)
-            return a0, a1, a2, b0, b1, b2
+            return both(a, b, xr, zr, rr, r2, f * xr, f * zr, d)
     else:
         @jit
         def pair(i, j, rx, rz, r, d):
@@ -257,10 +327,7 @@ def _with_geometry(fused, gradient: bool, include_self: bool, grad_factor, real=
             xr = real(rx)
             zr = real(rz)
             rr = real(r)
-            r2 = xr * xr + zr * zr
-            a0, a1, a2 = fused(a, b, xr, zr, rr, r2, zero, zero, d)
-            b0, b1, b2 = fused(b, a, -xr, -zr, rr, r2, zero, zero, d)
-            return a0, a1, a2, b0, b1, b2
+            return both(a, b, xr, zr, rr, xr * xr + zr * zr, zero, zero, d)
     return pair, pair_both
 
 
@@ -332,7 +399,8 @@ def _compile_pass(spec, contribs, ctx, built):
             fn = _chain(fn, f)
         return CompiledPass(spec, labels, make_particle_pass(fn, kind_mask(*spec.targets)), **rw)
     tmask, smask = kind_mask(*spec.targets), kind_mask(*spec.sources)
-    terms, pure, parts, fin = [], [], [], []
+    twoway = tmask & smask  # the kinds of both particles where the symmetric loop takes both directions
+    terms, boths, pure, parts, fin = [], [], [], [], []
     for c in contribs:
         fn = c.pair
         if fn is not None and c.needs is not None:
@@ -343,9 +411,14 @@ def _compile_pass(spec, contribs, ctx, built):
         if fn is not None:
             ct = kind_mask(*(c.targets if c.targets is not None else spec.targets)) & tmask
             cs = kind_mask(*(c.sources if c.sources is not None else spec.sources)) & smask
+            both = c.pair_both
             if ct != tmask or cs != smask or c.pairs != "all":
+                if both is not None:
+                    both = _masked_both(both, c.pair, ct, cs, c.pairs)
                 fn = _masked(fn, ct, cs, c.pairs)
             terms.append(fn)
+            if ct & twoway and cs & twoway:  # else it never acts where both directions are taken
+                boths.append(both if both is not None else _both_of(fn))
             if c.pure:
                 pure.append(fn)
         if c.particle is not None:
@@ -372,7 +445,7 @@ def _compile_pass(spec, contribs, ctx, built):
     fused = fuse_pairs(terms)
     real = ctx.real if spec.follows_precision else np.float64
     grad = ctx.grad_factor_real if spec.follows_precision else ctx.grad_factor
-    pair, pair_both = _with_geometry(fused, spec.gradient, spec.include_self, grad, real)
+    pair, pair_both = _with_geometry(fused, spec.gradient, spec.include_self, grad, real, fuse_both(boths))
     gather = make_interaction(pair, writer, tmask, smask, include_self=spec.include_self)
     run = (make_symmetric_interaction(pair, pair_both, writer, tmask, smask)
            if spec.symmetric and not spec.include_self else gather)

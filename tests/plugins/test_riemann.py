@@ -170,3 +170,24 @@ def test_two_phase_tank_at_rest_with_one_sound_speed():
     print(f"floor pressure above the air's / weight = {ratio:.4f}; lowest water {p.pos[water, 1].min() / s.dx:.3f} dx")
     assert abs(ratio - 1.0) < 0.01
     assert p.pos[water, 1].min() > 0.25 * s.dx
+
+
+def test_one_riemann_problem_per_pair_gives_what_two_calls_give_bitwise(monkeypatch):
+    """The symmetric loop solves each fluid pair's Riemann problem once (the term's pair_both) and takes both
+    directions from it: the rates equal, bit for bit, those of the same loop calling the term once per
+    direction."""
+    import dataclasses
+
+    from sphkit_plugins import formulation_riemann_rezavand2020 as mod
+
+    one = _perturbed({})
+    one.evaluate()
+    make = mod.RiemannRezavand2020.make
+    monkeypatch.setattr(mod.RiemannRezavand2020, "make",
+                        lambda self, ctx: [dataclasses.replace(c, pair_both=None) for c in make(self, ctx)])
+    two = _perturbed({})
+    two.evaluate()
+    assert any(c.pair_both for c in make(one.scheme.formulation, one.ctx))
+    np.testing.assert_array_equal(one.particles.drho, two.particles.drho)
+    np.testing.assert_array_equal(one.particles.acc, two.particles.acc)
+    assert np.abs(one.particles.drho).max() > 0

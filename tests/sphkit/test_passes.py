@@ -10,7 +10,7 @@ from sphkit.context import resolve
 from sphkit.hookspecs import hookimpl
 from sphkit.interfaces import Term
 from sphkit.jit import jit
-from sphkit.particles import FLUID
+from sphkit.particles import BODY, FLUID, WALL
 from sphkit.passes import RATES, Contribution, PassSpec, build_passes
 from sphkit.scene import load_scene
 
@@ -168,3 +168,44 @@ def test_extra_fields_go_to_the_vtu_when_asked(tmp_path):
     assert "delta_grad_z" in m.point_data and np.isfinite(m.point_data["delta_grad_z"]).all()
     with pytest.raises(ValueError, match="output.fields.*delta_grad_x"):
         run_scene(load_scene("dam-break-single", {**over, "output.fields": ["colour"]}), progress=False)
+
+
+@jit
+def _lopsided(i, j, rx, rz, r, r2, gwx, gwz, d):  # a term whose two directions differ
+    return d.rho[j] * rx + d.phase[i], d.mass[j] * gwx - rz, r * (1.0 + d.kind[j])
+
+
+@jit
+def _lopsided_both(a, b, rx, rz, r, r2, gwx, gwz, d):
+    a0, a1, a2 = _lopsided(a, b, rx, rz, r, r2, gwx, gwz, d)
+    b0, b1, b2 = _lopsided(b, a, -rx, -rz, r, r2, -gwx, -gwz, d)
+    return a0, a1, a2, b0, b1, b2
+
+
+@pytest.mark.parametrize("targets, sources, pairs", [(None, None, "all"), ((FLUID,), (FLUID,), "cross-phase"),
+                                                     ((FLUID,), None, "same-phase"), ((WALL,), (FLUID,), "all")])
+def test_a_masked_pair_both_takes_each_direction_its_masks_allow(targets, sources, pairs):
+    """`_masked_both` around a term's own pair_both gives, for every kind and phase of the two particles, what
+    `_masked` gives for each direction alone."""
+    from sphkit.passes import _masked, _masked_both
+    from sphkit.executor import kind_mask
+
+    s = load_scene("dam-break", {"dx": 0.06}).build()
+    p = s.particles
+    d = p.data()
+    ct = kind_mask(*(targets or (FLUID, WALL, BODY)))
+    cs = kind_mask(*(sources or (FLUID, WALL, BODY)))
+    one = _masked(_lopsided, ct, cs, pairs)
+    both = _masked_both(_lopsided_both, _lopsided, ct, cs, pairs)
+    water, air, wall = (np.flatnonzero((p.kind == FLUID) & (p.phase == 0))[0],
+                        np.flatnonzero((p.kind == FLUID) & (p.phase == 1))[0], np.flatnonzero(p.kind == WALL)[0])
+    seen = set()
+    for a, b in [(water, air), (air, water), (water, water + 1), (water, wall), (wall, air)]:
+        rx, rz = p.pos[a] - p.pos[b]
+        r = float(np.hypot(rx, rz))
+        got = both(a, b, rx, rz, r, r * r, 0.3, -0.2, d)
+        want = one(a, b, rx, rz, r, r * r, 0.3, -0.2, d) + one(b, a, -rx, -rz, r, r * r, -0.3, 0.2, d)
+        assert got == want, (a, b)
+        seen.add((any(got[:3]), any(got[3:])))
+    # unmasked every direction counts; masked, some do and some do not
+    assert seen == {(True, True)} if targets is None else len(seen) > 1
