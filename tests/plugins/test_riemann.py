@@ -174,8 +174,9 @@ def test_two_phase_tank_at_rest_with_one_sound_speed():
 
 def test_one_riemann_problem_per_pair_gives_what_two_calls_give_bitwise(monkeypatch):
     """The symmetric loop solves each fluid pair's Riemann problem once (the term's pair_both) and takes both
-    directions from it: the rates equal, bit for bit, those of the same loop calling the term once per
-    direction."""
+    directions from it: the rates equal those of the same loop calling the term once per direction, to the
+    last bits (bit for bit where the compiler keeps the order of the operations, as on the dev machine; the
+    passes are compiled with fastmath's reassociation)."""
     import dataclasses
 
     from sphkit_plugins import formulation_riemann_rezavand2020 as mod
@@ -188,6 +189,6 @@ def test_one_riemann_problem_per_pair_gives_what_two_calls_give_bitwise(monkeypa
     two = _perturbed({})
     two.evaluate()
     assert any(c.pair_both for c in make(one.scheme.formulation, one.ctx))
-    np.testing.assert_array_equal(one.particles.drho, two.particles.drho)
-    np.testing.assert_array_equal(one.particles.acc, two.particles.acc)
-    assert np.abs(one.particles.drho).max() > 0
+    for a, b in [(one.particles.drho, two.particles.drho), (one.particles.acc, two.particles.acc)]:
+        assert np.abs(a).max() > 0
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * np.abs(b).max())
