@@ -32,7 +32,8 @@ def test_validate_dry_run_prints_the_cost():
     r = subprocess.run([sys.executable, "-m", "sphkit.cli", "validate", "dam-break", "--resolution", "20",
                         "--dry-run"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.count("particle-steps") == 3
+    plans = [line for line in r.stdout.splitlines() if line.startswith("plan:")]
+    assert len(plans) == 3 and all("particle-steps" in line and "M particle-steps/s" in line for line in plans)
 
 
 def test_validate_variants_by_comma_or_space_and_unknown_ones_named(capsys):
@@ -41,7 +42,7 @@ def test_validate_variants_by_comma_or_space_and_unknown_ones_named(capsys):
     assert main(["validate", "dam-break", "--resolution", "20", "--variants", "single,multi", "multi-mls",
                  "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert out.count("particle-steps") == 3 and "multi-mls" in out
+    assert sum(line.startswith("plan:") for line in out.splitlines()) == 3 and "multi-mls" in out
     assert main(["validate", "dam-break", "--variants", "single", "mutli", "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert "--variants: unknown ['mutli']" in err and "multi-noshepard" in err
