@@ -50,13 +50,18 @@ def measured_rate(dirs) -> tuple[float, int] | None:
     return (float(np.median(rates)), len(rates)) if rates else None
 
 
-def time_note(particle_steps: float, dirs=()) -> str:
+def time_note(particle_steps: float, dirs=(), nominal: tuple[float, str] | None = None) -> str:
     """'~N min at R M particle-steps/s (where R comes from)': the rate measured by the runs of the same method in
-    ``dirs`` (:func:`measured_rate`) where there are any, else :data:`REFERENCE_RATE` (the paper's scheme on the
-    reference machine; other schemes run up to 3 times slower, docs/performance.md)."""
+    ``dirs`` (:func:`measured_rate`) where there are any, else ``nominal`` (a rate and where it was measured), else
+    :data:`REFERENCE_RATE` (the paper's scheme on the reference machine; other schemes run up to 3 times
+    slower, docs/performance.md)."""
     got = measured_rate(dirs)
-    rate, where = ((got[0], f"the median of {got[1]} run(s) of this variant here") if got else
-                   (REFERENCE_RATE, "the paper's scheme on the 2-core reference machine; no run of this variant here"))
+    if got:
+        rate, where = got[0], f"the median of {got[1]} run(s) of this variant here"
+    elif nominal:
+        rate, where = nominal[0], f"{nominal[1]}; no run of this variant here"
+    else:
+        rate, where = REFERENCE_RATE, "the paper's scheme on the 2-core reference machine; no run of this variant here"
     minutes = particle_steps / rate / 60
     span = f"{minutes / 60:.1f} h" if minutes >= 90 else f"{minutes:.0f} min"
     return f"~{span} at {rate / 1e6:.2f} M particle-steps/s, {where}"

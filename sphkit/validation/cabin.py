@@ -58,6 +58,10 @@ VARIANTS = {
         "cabin-single": {**_PAPER_SCHEME, "phases.water.eos": _PAPER_WATER},
     },
 }
+#: variant -> the rate its cabin runs held on the 2-core dev machine, alone, 2 threads [particle-steps/s] and
+#: where: what a cost line uses until runs in the output folder measure their own (docs/performance.md)
+NOMINAL_RATES = {"riemann": (0.6e6, "the Riemann cabin's runs on the 2-core dev machine (0.5-1.0 M)"),
+                 "paper": (0.65e6, "the paper's scheme's cabin runs on the 2-core dev machine (0.4-0.8 M)")}
 #: variant -> the scenes' terms it leaves out (the paper's scheme has no transport correction; it keeps the
 #: scenes' contact of the hull with the walls)
 DROPPED_TERMS = {"paper": ("transport-correction",)}
@@ -328,7 +332,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     where = "" if (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP) else \
                         f" (width {width:g} m, air to {air_top:g} m)"
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c))})")
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c), NOMINAL_RATES.get(v))})")
     if dry_run:
         return None
     table, skipped, data, other = [], [], {}, {}
@@ -340,7 +344,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 if needs_run(d, end):
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
-                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c))})
+                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c),
+                                                                       NOMINAL_RATES.get(v))})
                         if not (d / "bodies.csv").exists():
                             continue
                     else:

@@ -336,8 +336,8 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
 
 
 
-def skip_note(cost, max_cost, rate_dirs=()):
-    return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs)})"
+def skip_note(cost, max_cost, rate_dirs=(), nominal=None):
+    return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs, nominal)})"
 
 
 def sweep_specs(todo, tstar_end, overrides=None):

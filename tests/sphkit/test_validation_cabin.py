@@ -32,11 +32,12 @@ def test_dry_run_prints_one_cost_line_per_case(capsys, tmp_path):
     assert cabin.validate([0.4], ["1", "4"], ["riemann"], dry_run=True, out=tmp_path) is None
     out = capsys.readouterr().out.splitlines()
     assert len(out) == 2 and out[0].startswith("plan: case 1 ") and out[1].startswith("plan: case 4 ")
-    assert all("particle-steps" in line and "1.65 M particle-steps/s" in line for line in out)
+    assert all("particle-steps" in line and "0.60 M particle-steps/s, the Riemann cabin's runs" in line for line in out)
 
 
 def test_the_cost_line_takes_the_rate_a_run_of_the_same_scene_measured(capsys, tmp_path):
-    """A finished two-phase case's rate prices the other two-phase cases, not the one-phase case 1."""
+    """A finished two-phase case's rate prices the other two-phase cases, not the one-phase case 1 (which keeps
+    the variant's nominal rate)."""
     d = cabin.run_dir(tmp_path, "riemann", 0.4, "2")
     d.mkdir(parents=True)
     (d / "summary.json").write_text(json.dumps({"particle_steps_per_s": 5.0e5}))
@@ -45,7 +46,7 @@ def test_the_cost_line_takes_the_rate_a_run_of_the_same_scene_measured(capsys, t
     n, steps = cabin.estimate("4", "riemann", 0.4, 15.0)
     assert "0.50 M particle-steps/s, the median of 1 run(s)" in four
     assert f"~{n * steps / 5.0e5 / 60:.0f} min" in four
-    assert "1.65 M particle-steps/s" in one
+    assert "0.60 M particle-steps/s" in one
 
 
 def test_unknown_case_and_variant_are_refused():
