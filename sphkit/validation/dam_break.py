@@ -336,6 +336,13 @@ def charts(res_dir: Path, resolution, runs: dict, exp, dc=None):
 
 
 
+#: variant -> the rate its whole runs held alone on the 2 threads of the 2-core dev machine [particle-steps/s]
+#: and where (docs/validation.md); a variant not here is priced at the paper's scheme's rate until a run measures it
+NOMINAL_RATES = {"multi-delta": (0.55e6, "multi-delta's run at h_w/dx = 30"),
+                 "multi-riemann": (0.91e6, "multi-riemann's run at h_w/dx = 40"),
+                 "multi-riemann-physical": (0.82e6, "multi-riemann-physical's run at h_w/dx = 20")}
+
+
 def skip_note(cost, max_cost, rate_dirs=(), nominal=None):
     return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs, nominal)})"
 
@@ -373,7 +380,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             n, steps = estimate(v, r, tstar_end, overrides)
             plan.append((r, v, n, steps))
             print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps "
-                  f"({time_note(n * steps, sorted(out.glob(f'res*/{v}')))})")
+                  f"({time_note(n * steps, sorted(out.glob(f'res*/{v}')), NOMINAL_RATES.get(v))})")
     if dry_run:
         return plan
     table, skipped = [], []
@@ -393,7 +400,8 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             d = res_dir / v
             if not (d / "stats.json").exists():
                 if max_cost and cost[(r, v)] > max_cost:
-                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost, sorted(out.glob(f"res*/{v}")))})
+                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost, sorted(out.glob(f"res*/{v}")),
+                                                                         NOMINAL_RATES.get(v))})
                     continue
                 run_variant(v, r, tstar_end, d, progress=progress, overrides=overrides)
             runs[v] = load_run(d)
