@@ -157,23 +157,36 @@ def _zero3_pair():
     return zero
 
 
-def _masked(fn, tmask: int, smask: int, pairs: str):
-    """``fn`` where i's kind is in ``tmask``, j's in ``smask`` and the phases match ``pairs``; else zero
-    (every test is a compile-time constant where it cannot fail)."""
+def _pair_test(tmask: int, smask: int, pairs: str):
+    """Jitted ``ok(i, j, d)``: i's kind is in ``tmask``, j's in ``smask`` and the phases match ``pairs`` (every
+    test is a compile-time constant where it cannot fail)."""
     test_t = tmask != _ALL_KINDS
     test_s = smask != _ALL_KINDS
     same = pairs == "same-phase"
     cross = pairs == "cross-phase"
 
     @jit
-    def masked(i, j, rx, rz, r, r2, gwx, gwz, d):
+    def ok(i, j, d):
         if test_t and not ((tmask >> d.kind[i]) & 1):
-            return 0.0, 0.0, 0.0
+            return False
         if test_s and not ((smask >> d.kind[j]) & 1):
-            return 0.0, 0.0, 0.0
+            return False
         if same and d.phase[i] != d.phase[j]:
-            return 0.0, 0.0, 0.0
+            return False
         if cross and d.phase[i] == d.phase[j]:
+            return False
+        return True
+
+    return ok
+
+
+def _masked(fn, tmask: int, smask: int, pairs: str):
+    """``fn`` where :func:`_pair_test` passes; else zero."""
+    ok = _pair_test(tmask, smask, pairs)
+
+    @jit
+    def masked(i, j, rx, rz, r, r2, gwx, gwz, d):
+        if not ok(i, j, d):
             return 0.0, 0.0, 0.0
         return fn(i, j, rx, rz, r, r2, gwx, gwz, d)
 
@@ -202,21 +215,14 @@ def _both_of(fn):
 
 
 def _masked_both(both, fn, tmask: int, smask: int, pairs: str):
-    """A term's own ``both`` where (a, b) and (b, a) each pass the masks of :func:`_masked`; ``fn`` for the one
-    direction that does; zeros where neither does."""
-    test_t = tmask != _ALL_KINDS
-    test_s = smask != _ALL_KINDS
-    same = pairs == "same-phase"
-    cross = pairs == "cross-phase"
+    """A term's own ``both`` where (a, b) and (b, a) each pass :func:`_pair_test`; ``fn`` for the one direction
+    that does; zeros where neither does."""
+    ok = _pair_test(tmask, smask, pairs)
 
     @jit
     def masked(a, b, rx, rz, r, r2, gwx, gwz, d):
-        ka, kb = d.kind[a], d.kind[b]
-        ab = (not test_t or (tmask >> ka) & 1) and (not test_s or (smask >> kb) & 1)
-        ba = (not test_t or (tmask >> kb) & 1) and (not test_s or (smask >> ka) & 1)
-        if (same and d.phase[a] != d.phase[b]) or (cross and d.phase[a] == d.phase[b]):
-            ab = False
-            ba = False
+        ab = ok(a, b, d)
+        ba = ok(b, a, d)
         if ab and ba:
             return both(a, b, rx, rz, r, r2, gwx, gwz, d)
         if ab:

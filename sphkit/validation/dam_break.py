@@ -343,6 +343,11 @@ NOMINAL_RATES = {"multi-delta": (0.55e6, "multi-delta's run at h_w/dx = 30"),
                  "multi-riemann-physical": (0.82e6, "multi-riemann-physical's run at h_w/dx = 20")}
 
 
+def _rate_dirs(out: Path, variant):
+    """The runs of ``variant`` in ``out`` at any resolution, whose rates price a new one."""
+    return sorted(out.glob(f"res*/{variant}"))
+
+
 def skip_note(cost, max_cost, rate_dirs=(), nominal=None):
     return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs, nominal)})"
 
@@ -380,7 +385,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             n, steps = estimate(v, r, tstar_end, overrides)
             plan.append((r, v, n, steps))
             print(f"plan: {v:16s} h_w/dx = {r:4d}: {n:8d} particles x {steps:8d} steps = {n * steps:.3g} particle-steps "
-                  f"({time_note(n * steps, sorted(out.glob(f'res*/{v}')), NOMINAL_RATES.get(v))})")
+                  f"({time_note(n * steps, _rate_dirs(out, v), NOMINAL_RATES.get(v))})")
     if dry_run:
         return plan
     table, skipped = [], []
@@ -400,7 +405,7 @@ def validate(resolutions, variants, tstar_end=7.0, out="out/validate-dam-break",
             d = res_dir / v
             if not (d / "stats.json").exists():
                 if max_cost and cost[(r, v)] > max_cost:
-                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost, sorted(out.glob(f"res*/{v}")),
+                    skipped.append({"variant": v, "resolution": r, "not_run": skip_note(cost[(r, v)], max_cost, _rate_dirs(out, v),
                                                                          NOMINAL_RATES.get(v))})
                     continue
                 run_variant(v, r, tstar_end, d, progress=progress, overrides=overrides)
