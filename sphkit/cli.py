@@ -339,7 +339,8 @@ def cmd_study(args) -> int:
             study.stability_map(rows, args.x, args.y, out, facet=args.facet, title=args.title or "")
         else:
             rows = study.collect(args.dirs, args.metric)
-            out = Path(args.out or Path(args.dirs[0]) / "pareto.png")
+            first = Path(args.dirs[0])
+            out = Path(args.out or (first.parent if first.is_file() else first) / "pareto.png")
             data = study.pareto_chart(rows, args.metric, out, title=args.title or "")
             for cost, ids in data["front"].items():
                 print(f"Pareto front ({args.metric} against {cost}): {', '.join(ids)}")
@@ -439,8 +440,8 @@ def _main(argv=None) -> int:
     w.set_defaults(fn=cmd_sweep)
     st = sub.add_parser("study", help="charts from sweep tables: the stability map, the Pareto chart")
     st.add_argument("kind", choices=["stability", "pareto"])
-    st.add_argument("dirs", nargs="+", help="sweep directories (stability: one; pareto: sweeps and validation "
-                                            "output folders with metrics.json)")
+    st.add_argument("dirs", nargs="+", help="sweep directories (stability: one; pareto: sweeps, validation "
+                                            "output folders and earlier pareto charts' JSON files)")
     st.add_argument("--x", help="stability: the axis across (e.g. cfl)")
     st.add_argument("--y", help="stability: the axis down (e.g. scheme.filter)")
     st.add_argument("--facet", help="stability: one panel per value of this axis")

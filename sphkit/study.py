@@ -137,12 +137,37 @@ def _dam_break_runs(folder: Path, refdata=None) -> list[dict]:
     return rows
 
 
+def _chart_runs(f: Path, metric: str) -> list[dict]:
+    """The runs of an earlier Pareto chart's JSON (``pareto_chart``'s, written beside its PNG), each with the
+    source it was read from then: a chart carries its runs to a machine that no longer has their folders."""
+    data = json.loads(f.read_text())
+    if data.get("metric") != metric:
+        raise ValueError(f"{f} charts {data.get('metric')!r}, not --metric {metric!r}")
+    return [{**r, "source": r.get("source") or str(f)} for r in data["runs"]]
+
+
+def _is_chart(p: Path) -> bool:
+    if not (p.is_file() and p.suffix == ".json"):
+        return False
+    try:
+        data = json.loads(p.read_text())
+    except ValueError:
+        return False
+    return isinstance(data, dict) and {"metric", "runs"} <= set(data)
+
+
 def collect(paths, metric: str) -> list[dict]:
     """Rows with ``metric``, ``wall_s`` and ``particle_steps`` from sweep folders (sweep.json), validation
-    folders (metrics.json of ``sphkit validate dam-break``, or its finished runs ``res<R>/<variant>``)."""
-    out = []
+    folders (metrics.json of ``sphkit validate dam-break``, or its finished runs ``res<R>/<variant>``) and
+    earlier charts' JSON files (their runs as charted; a run charted again from its folder is taken once, from
+    the folder)."""
+    out, charted = [], []
     for path in paths:
         p = Path(path)
+        if _is_chart(p):
+            charted.extend(r for r in _chart_runs(p, metric)
+                           if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]))
+            continue
         if p.is_dir() and not (p / "sweep.json").exists() and not (p / "metrics.json").exists():
             out.extend({**r, "source": str(p)} for r in _dam_break_runs(p)
                        if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]))
@@ -161,6 +186,8 @@ def collect(paths, metric: str) -> list[dict]:
                          "p1_std_35_55": r.get("std_35_55")}
                 if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]):
                     out.append({**r, "source": str(p)})
+    fresh = {(r["id"], r["source"]) for r in out}
+    out.extend(r for r in charted if (r["id"], r["source"]) not in fresh)
     if not out:
         raise ValueError(f"no run with {metric!r} in {', '.join(map(str, paths))}")
     return out

@@ -95,3 +95,22 @@ def test_pareto_front_is_the_undominated_points():
 
     pts = [(1.0, 0.5), (2.0, 0.3), (3.0, 0.4), (4.0, 0.1), (0.5, 0.9), (2.0, float("nan"))]
     assert pareto_front(pts) == [0, 1, 3, 4]
+
+
+def test_a_pareto_chart_takes_the_runs_of_an_earlier_charts_json(swept, tmp_path, capsys):
+    """The chart's JSON is a source: its runs come back as charted, next to folders read afresh, once each."""
+    d, _, rows, _ = swept
+    first = tmp_path / "first.png"
+    assert main(["study", "pareto", str(d / "out"), "--metric", "steps", "--out", str(first)]) == 0
+    earlier = json.loads(first.with_suffix(".json").read_text())
+    elsewhere = tmp_path / "elsewhere.json"  # the same chart, its runs' folders on another machine
+    elsewhere.write_text(json.dumps({**earlier, "runs": [{**r, "source": "gone/" + r["id"]} for r in earlier["runs"]]}))
+    again = tmp_path / "again.png"
+    assert main(["study", "pareto", str(first.with_suffix(".json")), str(d / "out"), str(elsewhere),
+                 "--metric", "steps", "--out", str(again)]) == 0
+    runs = json.loads(again.with_suffix(".json").read_text())["runs"]
+    assert len(runs) == 2 * len(rows)  # the first chart's runs are the folder's, read once; the other's kept
+    assert sorted(r["source"] for r in runs if r["source"].startswith("gone/")) == sorted(
+        "gone/" + r["id"] for r in rows)
+    assert main(["study", "pareto", str(elsewhere), "--metric", "wall_s"]) == 2
+    assert "charts 'steps', not --metric 'wall_s'" in capsys.readouterr().err
