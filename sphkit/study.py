@@ -180,7 +180,7 @@ def collect(paths, metric: str) -> list[dict]:
                 if name == "metrics.json":
                     if "variant" not in r or "particles" not in r:
                         continue  # a run listed as not run
-                    r = {**r, "id": f"{r['variant']} {r['resolution']}", "status": "stable" if not r.get("error")
+                    r = {**r, "id": f"{r['variant']} {r['resolution']} [{p.name}]", "status": "stable" if not r.get("error")
                          else "failed", "particle_steps": r["particles"] * r["steps"],
                          "p1t_rms_2_7": r.get("p1t_rms_2_7"), "p1_rms_2_7": r.get("rms_2_7"),
                          "p1_std_35_55": r.get("std_35_55")}
@@ -208,12 +208,13 @@ def pareto_chart(rows, metric: str, out_png, title: str = "") -> dict:
         fronts[cost] = [rows[i]["id"] for i in front]
         for r, (c, e) in zip(rows, pts):
             a.scatter(c, e, s=22, color=COLOURS.get(_cls(r), "#9e9e9e"), edgecolor="k", lw=0.4, zorder=3)
-            a.annotate(r["id"][:28], (c, e), fontsize=6, xytext=(3, 2), textcoords="offset points")
+            a.annotate(r["id"][:44], (c, e), fontsize=6, xytext=(3, 2), textcoords="offset points")
         fp = sorted((pts[i] for i in front), key=lambda q: q[0])
         if fp:
             a.step([q[0] for q in fp], [q[1] for q in fp], where="post", color="k", lw=1, label="Pareto front")
             a.legend(fontsize=7)
         a.set(xscale="log", xlabel=cost.replace("_", " "), ylabel=metric)
+        a.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # decades only: minor labels overlap
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
