@@ -137,23 +137,21 @@ def _dam_break_runs(folder: Path, refdata=None) -> list[dict]:
     return rows
 
 
-def _chart_runs(f: Path, metric: str) -> list[dict]:
-    """The runs of an earlier Pareto chart's JSON (``pareto_chart``'s, written beside its PNG), each with the
-    source it was read from then: a chart carries its runs to a machine that no longer has their folders."""
-    data = json.loads(f.read_text())
-    if data.get("metric") != metric:
-        raise ValueError(f"{f} charts {data.get('metric')!r}, not --metric {metric!r}")
-    return [{**r, "source": r.get("source") or str(f)} for r in data["runs"]]
-
-
-def _is_chart(p: Path) -> bool:
+def _chart(p: Path) -> dict | None:
+    """An earlier Pareto chart's JSON (``pareto_chart``'s, written beside its PNG), or None where ``p`` is not
+    one: a chart carries its runs, each with the source it was read from then, to a machine that no longer has
+    their folders."""
     if not (p.is_file() and p.suffix == ".json"):
-        return False
+        return None
     try:
         data = json.loads(p.read_text())
     except ValueError:
-        return False
-    return isinstance(data, dict) and {"metric", "runs"} <= set(data)
+        return None
+    return data if isinstance(data, dict) and {"metric", "runs"} <= set(data) else None
+
+
+def _has(row, metric: str) -> bool:
+    return isinstance(row.get(metric), (int, float)) and bool(np.isfinite(row[metric]))
 
 
 def collect(paths, metric: str) -> list[dict]:
@@ -164,13 +162,14 @@ def collect(paths, metric: str) -> list[dict]:
     out, charted = [], []
     for path in paths:
         p = Path(path)
-        if _is_chart(p):
-            charted.extend(r for r in _chart_runs(p, metric)
-                           if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]))
+        chart = _chart(p)
+        if chart is not None:
+            if chart["metric"] != metric:
+                raise ValueError(f"{p} charts {chart['metric']!r}, not --metric {metric!r}")
+            charted.extend({**r, "source": r.get("source") or str(p)} for r in chart["runs"] if _has(r, metric))
             continue
         if p.is_dir() and not (p / "sweep.json").exists() and not (p / "metrics.json").exists():
-            out.extend({**r, "source": str(p)} for r in _dam_break_runs(p)
-                       if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]))
+            out.extend({**r, "source": str(p)} for r in _dam_break_runs(p) if _has(r, metric))
             continue
         for name in ("sweep.json", "metrics.json"):
             f = p / name if p.is_dir() else (p if p.name == name else None)
@@ -184,7 +183,7 @@ def collect(paths, metric: str) -> list[dict]:
                          else "failed", "particle_steps": r["particles"] * r["steps"],
                          "p1t_rms_2_7": r.get("p1t_rms_2_7"), "p1_rms_2_7": r.get("rms_2_7"),
                          "p1_std_35_55": r.get("std_35_55")}
-                if isinstance(r.get(metric), (int, float)) and np.isfinite(r[metric]):
+                if _has(r, metric):
                     out.append({**r, "source": str(p)})
     fresh = {(r["id"], r["source"]) for r in out}
     out.extend(r for r in charted if (r["id"], r["source"]) not in fresh)
