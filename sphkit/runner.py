@@ -210,6 +210,40 @@ def summary_short_of(st: dict, end: float | None = None) -> bool:
     return reached < end - tol
 
 
+class RunClock:
+    """The wall time of a run less the time it spent suspended by SIGTSTP (Ctrl-Z, ``kill -TSTP``) until
+    SIGCONT: what a run's ``wall_s`` and particle-steps/s count, so a run paused while another has the machine
+    reports the rate it ran at. ``suspend()`` and ``resumed()`` bracket a suspension; ``clock`` is the time
+    source (a test passes its own)."""
+
+    def __init__(self, clock=time.perf_counter):
+        self.clock = clock
+        self.start = clock()
+        self.suspended = 0.0  #: seconds spent suspended [s]
+        self._since = None
+
+    def suspend(self):
+        if self._since is None:
+            self._since = self.clock()
+
+    def resumed(self):
+        if self._since is not None:
+            self.suspended += self.clock() - self._since
+            self._since = None
+
+    def elapsed(self) -> float:
+        """Seconds since the start, the suspensions left out (a suspension in progress too)."""
+        now = self.clock()
+        return now - self.start - self.suspended - (now - self._since if self._since is not None else 0.0)
+
+    def on_tstp(self, signum=None, frame=None):
+        """The SIGTSTP handler: note the time, stop the process as SIGTSTP's default action would, and note
+        the time again when SIGCONT wakes it (the handler returns only then)."""
+        self.suspend()
+        os.kill(os.getpid(), signal.SIGSTOP)
+        self.resumed()
+
+
 def scene_changes(before: dict, scene) -> list[str]:
     """The fields (dotted paths) in which ``scene`` differs from the scene dump ``before`` (what
     :func:`scene_fingerprint` covers), each as ``path: old -> new``."""
@@ -237,7 +271,9 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     that cannot have acted before it, such as a contact term when nothing touched): the changed fields are
     printed and kept in the summary's ``scene_changes``. Returns the summary (also written as
     ``summary.json``): ``wall_s`` and ``particle_steps_per_s`` of this call, ``wall_s_total`` and ``particle_steps_per_s_total`` over every call that made the run
-    (resumes included)."""
+    (resumes included). A run suspended with SIGTSTP (Ctrl-Z, ``kill -TSTP PID``) and continued with SIGCONT
+    leaves its suspensions out of these (:class:`RunClock`; ``suspended_s``: this call's); the per-phase
+    ``timers_s`` may hold one that came inside a phase. SIGSTOP cannot be seen: its pause counts as running."""
     from .output import VTUSeries, atomic_write_text, between, keep_state, snapshot_png
     from .probes import ProbeSet
     from .solver import SimulationError
@@ -318,7 +354,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     def extra():
         return {"fingerprint": fingerprint, "scene_changes": changes_made, "schedule": dict(sched),
                 "series": series.entries if series else [], "probe_rows": probes.rows if probes else [], "body_rows": body_rows,
-                "wall_s_total": wall_before + time.perf_counter() - t_run,
+                "wall_s_total": wall_before + clock.elapsed(),
                 "observers": {o.name: o.state() for o in observers}}
 
     def write_observers():
@@ -399,8 +435,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
         bar = tqdm(total=float(scene.end_time), initial=float(solver.time), unit="s (sim)", dynamic_ncols=True,
                    mininterval=1.0, desc=label or scene.name, bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s "
                    "[{elapsed}<{remaining}{postfix}]")
-    t_run = time.perf_counter()
-    last = [t_run, solver.step_count]
+    clock = RunClock()
+    last = [clock.start, solver.step_count]
     step_end = solver.step_count + nsteps
 
     def tick(s):
@@ -424,6 +460,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     # signals reach the main thread only (a run inside a dask worker's thread is stopped by its worker)
     old = ({sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
            if threading.current_thread() is threading.main_thread() else {})
+    if old and hasattr(signal, "SIGTSTP"):
+        old[signal.SIGTSTP] = signal.signal(signal.SIGTSTP, clock.on_tstp)
     ok, error = True, None
     steps0 = solver.step_count
     if not resume:
@@ -444,7 +482,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
             bar.n = min(solver.time, float(scene.end_time))
             bar.refresh()
             bar.close()
-        wall = time.perf_counter() - t_run
+        wall = clock.elapsed()
         if ok and series is not None and (not series.entries or series.entries[-1][0] < solver.time):
             series.write(solver.time, solver.particles)
         flush_csv()
@@ -458,6 +496,7 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     stats = solver.stats(wall)
     stats["steps_this_run"] = solver.step_count - steps0
     stats["particle_steps_per_s"] = p.n * stats["steps_this_run"] / wall if wall > 0 else float("nan")
+    stats["suspended_s"] = clock.suspended
     stats["wall_s_total"] = wall_before + wall
     stats["particle_steps_per_s_total"] = p.n * solver.step_count / stats["wall_s_total"] \
         if stats["wall_s_total"] > 0 else float("nan")

@@ -131,6 +131,29 @@ def test_sigterm_writes_a_checkpoint_and_exits_cleanly(tmp_path):
     assert probe.exists() and not list((tmp_path / "term").glob(".*.tmp"))
 
 
+def test_a_run_suspended_by_sigtstp_leaves_the_suspension_out_of_its_wall_time(tmp_path):
+    f = _scene_file(tmp_path, "tstp", {"end_time": 5.0})
+    launched = time.perf_counter()
+    proc = _cli(["run", str(f), "-q"])
+    t0 = time.time()
+    while not (tmp_path / "tstp" / "checkpoint.npz").exists() and time.time() - t0 < 240:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTSTP)  # Ctrl-Z
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGCONT)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    elapsed = time.perf_counter() - launched
+    assert proc.returncode == 128 + signal.SIGTERM, out
+    summary = json.loads((tmp_path / "tstp" / "summary.json").read_text())
+    # stopped for 2 s (the handler waits at most for the compiled pass in progress)
+    assert 1.5 <= summary["suspended_s"] <= elapsed
+    assert summary["wall_s"] + summary["suspended_s"] <= elapsed
+    assert summary["particle_steps_per_s"] == pytest.approx(summary["particles"] * summary["steps_this_run"]
+                                                            / summary["wall_s"])
+
+
 def test_atomic_writes_have_plain_file_permissions(tmp_path):
     """Written through a temporary file, outputs still get the permissions of a plain new file (mkstemp's are
     owner-only, which hides CSVs and checkpoints from other users of a shared machine)."""

@@ -1,11 +1,11 @@
 """run_scene's observers: fed every step, saved in the checkpoint, given back on resume; the energy budget
-as one of them; the wall time summed over the calls that made a run."""
+as one of them; the wall time summed over the calls that made a run, suspensions left out."""
 
 import json
 
 import numpy as np
 
-from sphkit.runner import Observer, read_checkpoint, run_scene
+from sphkit.runner import Observer, RunClock, read_checkpoint, run_scene
 from sphkit.scene import Scene
 
 TANK = dict(
@@ -96,3 +96,18 @@ def test_a_field_added_later_leaves_the_fingerprint_alone_at_its_default():
     assert scene_fingerprint(scene) == hashlib.sha256(json.dumps(old, sort_keys=True).encode()).hexdigest()[:16]
     assert scene_fingerprint(load_scene("dam-break", {"dx": 0.06, "scheme.precision": "float32"})) != \
         scene_fingerprint(scene)
+
+
+def test_the_run_clock_leaves_suspensions_out():
+    now = [10.0]
+    clock = RunClock(lambda: now[0])
+    now[0] = 12.0
+    clock.suspend()
+    now[0] = 20.0
+    assert clock.elapsed() == 2.0  # a suspension in progress does not count
+    clock.suspend()  # a second SIGTSTP while stopped changes nothing
+    clock.resumed()
+    now[0] = 21.5
+    assert clock.elapsed() == 3.5 and clock.suspended == 8.0
+    clock.resumed()  # a SIGCONT without a suspension changes nothing
+    assert clock.suspended == 8.0
