@@ -460,7 +460,11 @@ def speed_accuracy_chart(path, table):
                                     f"{REFERENCE_RATE / 1e6:.2f} M/s)", ylabel="RMS over t* in [2, 7]",
                title="P1 against the experiment")
     axs[1].set(xscale="log", xlabel="particle-steps", title=f"P1 against De Courcy 2024 (z = {DECOURCY_P4_Z} m)")
-    axs[0].legend(fontsize=8)
+    for a in axs:
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
+        else:  # no run has this error (its reference data absent, or every run stopped before t* = 2)
+            a.text(0.5, 0.5, "no run has this error", transform=a.transAxes, ha="center", va="center")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
