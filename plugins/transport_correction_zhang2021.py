@@ -20,7 +20,11 @@ the transport, not of the momentum).
 Two step passes: ``transport-sums`` (the pair sums at the positions after the step; the shift kept in two extra
 fields) and ``transport-shift``. (Taking the sums inside the rates pass instead, as a term writing i's extra
 fields, made that pass 9 times slower: 102 against 11 ms per evaluation, sinking box l/25, 1 thread; the store in
-the inner loop of every pair defeats the compiled loop.)
+the inner loop of every pair defeats the compiled loop. Nor does it pay to narrow the loop's targets to the
+corrected phase, dropping water-water pairs before their kernel gradient: with air only corrected in the dam break
+at dx = 0.0125 m, 39,600 particles, 2 threads, the pass took 14.6-14.8 ms against 13.9-14.4 ms over every fluid
+target, three alternating rounds of 20 calls; the neighbour scan, not the term, is its cost. The validation
+scenes correct both phases.)
 """
 
 from pydantic import Field
