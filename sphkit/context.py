@@ -6,7 +6,7 @@ time step; the scene, the scheme builder and every plugin read them from here an
 them again. Its compiled kernel functions (``w``, ``dwdr``, ``grad_factor``) are the ones every
 pass uses.
 
-``dt``, ``box`` and ``cfl`` are run values: plugins may read them in Python (an integrator, a
+``dt``, ``dt_rule``, ``box`` and ``cfl`` are run values: plugins may read them in Python (an integrator, a
 diagnostic), but compiled code must not capture them (the compiled passes are cached without them).
 """
 
@@ -17,8 +17,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 
+#: how the time step is set: "fixed", cfl h / c_max for the whole run; "speed", cfl h / max_i (c_i + |v_i|) over the
+#: fluid before each step (the acoustic criterion of Rezavand, Zhang & Hu 2020 and SPHinXsys, without their
+#: advection sub-cycling): a fast flow takes shorter steps instead of tripping the health check ``courant``
+DT_RULES = ("fixed", "speed")
+
+
 def time_step(h: float, c_max: float, gravity, cfl: float) -> float:
-    """The constant time step: cfl h / c_max, and at most 0.25 sqrt(h / |g|)."""
+    """The time step: cfl h / c_max, and at most 0.25 sqrt(h / |g|). ``dt_rule = "fixed"`` takes it once with the
+    largest reference sound speed as ``c_max``; ``"speed"`` takes it before each step with the fluid's largest
+    c_i + |v_i| (the solver's ``_fastest_wave``)."""
     dt = cfl * h / c_max
     g = float(np.hypot(*gravity))
     return min(dt, 0.25 * float(np.sqrt(h / g))) if g > 0 else dt
@@ -39,7 +47,8 @@ class BuildContext:
     c0: tuple                 #: reference sound speed of each phase [m/s]
     c_max: float              #: largest c0 over the phases that have fluid particles
     cfl: float = 0.1
-    dt: float = 0.0           #: the time step [s] (run value)
+    dt: float = 0.0           #: the time step [s] (run value; with dt_rule "speed" the first step's bound)
+    dt_rule: str = "fixed"    #: one of :data:`DT_RULES` (run value)
     box: tuple | None = None  #: (lo, hi) of the neighbour grid (run value)
     fields: tuple = ()        #: names of the extra per-particle fields, in column order of ``d.extra``
     real: type = np.float64   #: the float type of the passes that follow the scheme's precision (the rates pass)
@@ -86,12 +95,18 @@ def smoothing_length(kernel, dx: float) -> float:
 
 def resolve(kernel, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None, present=None,
             dim: int = 2, cfl: float = 0.1, dt: float | None = None, box=None, fields=(),
-            real=np.float64) -> BuildContext:
+            real=np.float64, dt_rule: str = "fixed") -> BuildContext:
     """The context of a run. ``present``: indices of the phases that have fluid particles (they set the time
-    step; default all). ``wall_phase`` defaults to the densest phase. ``dt`` defaults to :func:`time_step`."""
+    step; default all). ``wall_phase`` defaults to the densest phase. ``dt`` defaults to :func:`time_step`;
+    ``dt_rule`` (:data:`DT_RULES`) says whether it stays so."""
     phases = tuple(phases)
     if not phases:
         raise ValueError("phases: at least one equation of state is needed")
+    if dt_rule not in DT_RULES:
+        raise ValueError(f"dt_rule = {dt_rule!r}; allowed: {', '.join(map(repr, DT_RULES))}")
+    if dt_rule == "speed" and dt is not None:
+        raise ValueError(f"dt = {dt:g} s is given with dt_rule = 'speed', which sets dt before each step from cfl; "
+                         "give one of them")
     if wall_phase is None:
         wall_phase = int(np.argmax([e.rho0 for e in phases]))
     if not 0 <= int(wall_phase) < len(phases):
@@ -104,4 +119,4 @@ def resolve(kernel, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | N
     return BuildContext(dx=float(dx), h=h, radius=float(kernel.support) * h, dim=int(dim),
                         gravity=tuple(map(float, gravity)), phases=phases, wall_phase=int(wall_phase), kernel=kernel,
                         c0=c0, c_max=float(c_max), cfl=float(cfl), dt=dt_run, box=box, fields=tuple(fields),
-                        real=real)
+                        real=real, dt_rule=dt_rule)

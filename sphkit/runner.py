@@ -98,7 +98,7 @@ def read_checkpoint(path: Path) -> dict:
 
 #: scene fields newer than some checkpoints: left out of the fingerprint while at these defaults, so that a run
 #: written before the field existed still resumes
-LATER_FIELDS = {("scheme", "precision"): "float64"}
+LATER_FIELDS = {("scheme", "precision"): "float64", (None, "dt_rule"): "fixed"}
 
 
 def scene_fingerprint(scene) -> str:
@@ -110,8 +110,9 @@ def scene_fingerprint(scene) -> str:
     d.pop("output", None)
     d.pop("end_time", None)
     for (part, name), default in LATER_FIELDS.items():
-        if d.get(part, {}).get(name) == default:
-            d[part].pop(name)
+        where = d if part is None else d.get(part, {})
+        if where.get(name) == default:
+            where.pop(name)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -347,7 +348,8 @@ def run_scene(scene, progress: bool = True, threads: int | None = None, png: boo
     else:
         atomic_write_text(out / "scene.json", scene.model_dump_json(indent=1))
     nsteps = solver.n_steps(scene.end_time)
-    print(f"{scene.name}: {p.n} particles ({p.count(kind=0)} fluid), dt = {solver.dt:.4g} s, {nsteps} steps "
+    at_least = "" if solver.ctx.dt_rule == "fixed" else "at least "  # "speed": dt shrinks as the flow speeds up
+    print(f"{scene.name}: {p.n} particles ({p.count(kind=0)} fluid), dt = {solver.dt:.4g} s, {at_least}{nsteps} steps "
           f"-> {p.n * nsteps:.3g} particle-steps ({solver.scheme.integrator.evaluations_per_step} evaluations/step); "
           f"scheme {solver.scheme}")
 

@@ -242,6 +242,9 @@ class Scene(_Model):
     scheme: SchemeSpec = Field(default_factory=SchemeSpec, description="the methods")
     dt: float | None = Field(None, gt=0, description="time step [s]; default from cfl")
     cfl: float = Field(0.1, gt=0, le=1.0, description="dt = cfl h / max c0 when dt is not given")
+    dt_rule: Literal["fixed", "speed"] = Field("fixed", description="'fixed': dt = cfl h / max c0 for the whole run; "
+                                               "'speed': dt = cfl h / max(c_i + |v_i|) over the fluid before each step "
+                                               "(Rezavand et al. 2020's acoustic criterion; dt not given)")
     end_time: float = Field(gt=0, description="simulated time [s]")
     sort_every: int = Field(50, ge=0, description="re-sort the particles by cell every this many steps (0: never)")
     probes: list[Probe] = Field(default_factory=list, description="probes written to probes.csv")
@@ -322,6 +325,9 @@ class Scene(_Model):
         ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
         if self.dx > ext / 4:
             raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")
+        if self.dt is not None and self.dt_rule == "speed":
+            raise ValueError(f"dt = {self.dt:g} s is given with dt_rule = 'speed', which sets dt before each step "
+                             "from cfl; leave dt out, or use dt_rule = 'fixed'")
         if self.dt is not None and self.checks.courant == "stop":
             ctx = self.context()
             c, h = ctx.c_max, ctx.h
@@ -370,7 +376,7 @@ class Scene(_Model):
         eos = self.make_eos()
         kernel = get_registry().create("kernel", dict(self.scheme.kernel))
         return resolve(kernel, eos, self.dx, gravity=self.gravity, wall_phase=self.wall_phase_index(eos),
-                       present=present, dim=self.dim, cfl=self.cfl, dt=self.dt)
+                       present=present, dim=self.dim, cfl=self.cfl, dt=self.dt, dt_rule=self.dt_rule)
 
     def lattice(self, lo, hi):
         dx = self.dx
@@ -535,7 +541,7 @@ class Scene(_Model):
         hi += size * np.array(["right" not in self.walls.sides, "top" not in self.walls.sides])
         box = (lo, hi)
         solver = scheme.build(particles, eos, self.dx, gravity=self.gravity, wall_phase=self.wall_phase_index(eos),
-                              box=box, dt=self.dt, cfl=self.cfl, sort_every=self.sort_every,
+                              box=box, dt=self.dt, cfl=self.cfl, dt_rule=self.dt_rule, sort_every=self.sort_every,
                               check_every=self.checks.every, checks=self.checks.for_solver(), bodies=self._bodies)
         return solver
 

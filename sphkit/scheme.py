@@ -129,25 +129,26 @@ class Scheme:
 
     # ------------------------------------------------------------------ build
     def context(self, particles, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None,
-                box=None, dt: float | None = None, cfl: float = 0.1, bodies=()):
+                box=None, dt: float | None = None, cfl: float = 0.1, bodies=(), dt_rule: str = "fixed"):
         """The :class:`~sphkit.context.BuildContext` of ``particles`` (the phases with fluid particles set dt)."""
         fl = particles.kind == FLUID
         present = np.unique(particles.phase[fl]).tolist() if fl.any() else None
         return resolve(self.kernel, phases, dx, gravity=gravity, wall_phase=wall_phase, present=present,
                        dim=particles.dim, cfl=cfl, dt=dt, box=box, fields=self.extra_fields(bodies),
-                       real=PRECISIONS[self.precision])
+                       real=PRECISIONS[self.precision], dt_rule=dt_rule)
 
     def build(self, particles, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | None = None,
               box=None, dt: float | None = None, cfl: float = 0.1, sort_every: int = 50, bodies=(),
-              check_every: int = 10, checks=None):
+              check_every: int = 10, checks=None, dt_rule: str = "fixed"):
         """A :class:`~sphkit.solver.Solver` for ``particles`` with one EOS per phase index.
 
         ``box`` = (lo, hi) bounds the neighbour grid (default: the particles' bounding box
-        plus one support). ``dt`` defaults to ``cfl * h / max c0`` over the phases present.
+        plus one support). ``dt`` defaults to ``cfl * h / max c0`` over the phases present;
+        ``dt_rule = "speed"`` sets it before each step (:data:`sphkit.context.DT_RULES`).
         """
         from .solver import Solver
 
-        ctx = self.context(particles, phases, dx, gravity, wall_phase, box, dt, cfl, bodies)
+        ctx = self.context(particles, phases, dx, gravity, wall_phase, box, dt, cfl, bodies, dt_rule=dt_rule)
         pipeline, ctx_k = self.compile(ctx, bodies)
         ctx = replace(ctx, w=ctx_k.w, dwdr=ctx_k.dwdr, grad_factor=ctx_k.grad_factor,  # this run's dt and box
                       grad_factor_real=ctx_k.grad_factor_real)

@@ -79,6 +79,18 @@ def _check_kernel():
 
 
 @jit
+def _fastest_wave(vel, kind, phase, c0):
+    """max over the fluid particles of c0[phase_i] + |v_i| (what ``dt_rule = "speed"`` divides h by)."""
+    most = 0.0
+    for i in range(vel.shape[0]):
+        if kind[i] == FLUID:
+            w = c0[phase[i]] + np.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
+            if w > most:
+                most = w
+    return most
+
+
+@jit
 def _body_loads(pos, force, body, gx, gz, out):
     """Force and torque about G of each body: sums over its particles of the stored forces."""
     out[:] = 0.0
@@ -202,7 +214,17 @@ class Solver:
         """Run every step pass now (the density filter), whatever its schedule."""
         self.after_step([q for q in self.pipeline if q.spec.when == "step"])
 
+    def next_dt(self) -> float:
+        """The next step's dt: the run's constant one (``dt_rule = "fixed"``) or, with ``"speed"``, cfl h over the
+        fluid's largest c_i + |v_i| now (:func:`sphkit.context.time_step`)."""
+        if self.ctx.dt_rule == "fixed":
+            return self.dt
+        p = self.particles
+        wave = max(float(_fastest_wave(p.vel, p.kind, p.phase, self._c0)), self.ctx.c_max)
+        return time_step(self.ctx.h, wave, self.ctx.gravity, self.ctx.cfl)
+
     def step(self):
+        self.dt = self.next_dt()
         if self.sort_every and self.step_count % self.sort_every == 0:
             self.sort()
         t0 = time.perf_counter()
@@ -215,7 +237,8 @@ class Solver:
         spent_in_eval = sum(v - ev0.get(k, 0.0) for k, v in self.timers.items() if k not in ("integration", "output"))
         self.timers["integration"] += time.perf_counter() - t0 - spent_in_eval
         self.step_count += 1
-        self.time = self.step_count * self.dt
+        # a constant dt: time from the step count (no rounding drift over a long run); a changing one: summed
+        self.time = self.step_count * self.dt if self.ctx.dt_rule == "fixed" else self.time + self.dt
         self.after_step()
         if self.check_every and self.step_count % self.check_every == 0:
             self.check()
@@ -294,8 +317,11 @@ class Solver:
     # ------------------------------------------------------------------ loop
     def run(self, end_time: float, callback=None, progress=None):
         """Step until ``end_time``; ``callback(solver)`` after each step (output, probes)."""
-        nsteps = int(np.ceil((end_time - self.time) / self.dt - 1e-9))
-        for _ in range(max(nsteps, 0)):
+        nsteps = self.n_steps(end_time)
+        k = 0
+        # a constant dt: the steps counted up front; a changing one: until the time is reached
+        while (k < nsteps) if self.ctx.dt_rule == "fixed" else (self.time < end_time - 1e-9 * self.dt):
+            k += 1
             if self.stop_requested:  # SIGINT/SIGTERM: stop between steps
                 break
             self.step()
@@ -308,7 +334,9 @@ class Solver:
         return self
 
     def n_steps(self, end_time: float) -> int:
-        return int(np.ceil((end_time - self.time) / self.dt - 1e-9))
+        """Steps to ``end_time`` at the present dt (with ``dt_rule = "speed"`` a lower bound: dt falls as the flow
+        speeds up)."""
+        return max(int(np.ceil((end_time - self.time) / self.dt - 1e-9)), 0)
 
     def stats(self, wall: float | None = None) -> dict:
         p = self.particles
@@ -320,6 +348,7 @@ class Solver:
             "steps": self.step_count,
             "evaluations": self.evaluations,
             "dt": self.dt,
+            "dt_rule": self.ctx.dt_rule,
             "wall_s": wall,
             "particle_steps_per_s": p.n * self.step_count / wall if wall > 0 else float("nan"),
             "timers_s": {**{k: self.timers.get(k, 0.0) for k in PHASES},

@@ -81,7 +81,8 @@ def test_observer_names_must_be_unique(tmp_path):
 
 
 def test_a_field_added_later_leaves_the_fingerprint_alone_at_its_default():
-    """A checkpoint written before `scheme.precision` existed resumes: at its default the field is not hashed."""
+    """A checkpoint written before `scheme.precision` or `dt_rule` existed resumes: at their defaults the fields are
+    not hashed."""
     import hashlib
     import json
 
@@ -93,9 +94,10 @@ def test_a_field_added_later_leaves_the_fingerprint_alone_at_its_default():
     old.pop("output")
     old.pop("end_time")
     old["scheme"].pop("precision")
+    old.pop("dt_rule")
     assert scene_fingerprint(scene) == hashlib.sha256(json.dumps(old, sort_keys=True).encode()).hexdigest()[:16]
-    assert scene_fingerprint(load_scene("dam-break", {"dx": 0.06, "scheme.precision": "float32"})) != \
-        scene_fingerprint(scene)
+    for changed in ({"scheme.precision": "float32"}, {"dt_rule": "speed"}):
+        assert scene_fingerprint(load_scene("dam-break", {"dx": 0.06, **changed})) != scene_fingerprint(scene)
 
 
 def test_the_run_clock_leaves_suspensions_out():
