@@ -514,7 +514,8 @@ class Scene(_Model):
                              f"{avail / 2**30:.1f} GiB of memory available; coarsen dx")
 
     def cost(self):
-        """(particles, steps) of this scene, without compiling anything."""
+        """(particles, steps) of this scene, without compiling anything (with ``dt_rule = "speed"`` the steps at
+        the fluid-at-rest dt: a lower bound)."""
         eos = self.make_eos()
         sch = self.scheme_object()
         p, _ = self.make_particles(sch.boundary.layers, eos)
