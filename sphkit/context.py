@@ -23,6 +23,15 @@ import numpy as np
 DT_RULES = ("fixed", "speed")
 
 
+def check_dt_rule(dt_rule: str, dt: float | None) -> None:
+    """Refuse a rule that is not one of :data:`DT_RULES`, and a given ``dt`` with the rule that sets its own."""
+    if dt_rule not in DT_RULES:
+        raise ValueError(f"dt_rule = {dt_rule!r}; allowed: {', '.join(map(repr, DT_RULES))}")
+    if dt_rule == "speed" and dt is not None:
+        raise ValueError(f"dt = {dt:g} s is given with dt_rule = 'speed', which sets dt before each step from cfl; "
+                         "leave dt out, or use dt_rule = 'fixed'")
+
+
 def time_step(h: float, c_max: float, gravity, cfl: float) -> float:
     """The time step: cfl h / c_max, and at most 0.25 sqrt(h / |g|). ``dt_rule = "fixed"`` takes it once with the
     largest reference sound speed as ``c_max``; ``"speed"`` takes it before each step with the fluid's largest
@@ -102,11 +111,7 @@ def resolve(kernel, phases, dx: float, gravity=(0.0, -9.81), wall_phase: int | N
     phases = tuple(phases)
     if not phases:
         raise ValueError("phases: at least one equation of state is needed")
-    if dt_rule not in DT_RULES:
-        raise ValueError(f"dt_rule = {dt_rule!r}; allowed: {', '.join(map(repr, DT_RULES))}")
-    if dt_rule == "speed" and dt is not None:
-        raise ValueError(f"dt = {dt:g} s is given with dt_rule = 'speed', which sets dt before each step from cfl; "
-                         "give one of them")
+    check_dt_rule(dt_rule, dt)
     if wall_phase is None:
         wall_phase = int(np.argmax([e.rho0 for e in phases]))
     if not 0 <= int(wall_phase) < len(phases):

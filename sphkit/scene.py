@@ -14,6 +14,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationInfo, field_validator, model_validator
 
+from .context import DT_RULES, check_dt_rule
 from .particles import BODY, FLUID, WALL, Particles
 from .scheme import DEFAULTS, ROLES
 
@@ -242,7 +243,7 @@ class Scene(_Model):
     scheme: SchemeSpec = Field(default_factory=SchemeSpec, description="the methods")
     dt: float | None = Field(None, gt=0, description="time step [s]; default from cfl")
     cfl: float = Field(0.1, gt=0, le=1.0, description="dt = cfl h / max c0 when dt is not given")
-    dt_rule: Literal["fixed", "speed"] = Field("fixed", description="'fixed': dt = cfl h / max c0 for the whole run; "
+    dt_rule: Literal[DT_RULES] = Field("fixed", description="'fixed': dt = cfl h / max c0 for the whole run; "
                                                "'speed': dt = cfl h / max(c_i + |v_i|) over the fluid before each step "
                                                "(Rezavand et al. 2020's acoustic criterion; dt not given)")
     end_time: float = Field(gt=0, description="simulated time [s]")
@@ -325,9 +326,7 @@ class Scene(_Model):
         ext = min(self.domain.max[0] - self.domain.min[0], self.domain.max[1] - self.domain.min[1])
         if self.dx > ext / 4:
             raise ValueError(f"dx = {self.dx} is too coarse for a domain {ext} m across (at least 4 particles)")
-        if self.dt is not None and self.dt_rule == "speed":
-            raise ValueError(f"dt = {self.dt:g} s is given with dt_rule = 'speed', which sets dt before each step "
-                             "from cfl; leave dt out, or use dt_rule = 'fixed'")
+        check_dt_rule(self.dt_rule, self.dt)
         if self.dt is not None and self.checks.courant == "stop":
             ctx = self.context()
             c, h = ctx.c_max, ctx.h
