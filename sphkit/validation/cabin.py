@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import time_note
+from ..runner import needs_run, summary_short_of, time_note
 
 B_OPEN = 4.0  #: b, the broadside opening's height [m]
 BREADTH = 16.0  #: B [m]
@@ -257,6 +257,16 @@ def write_record(path, key: dict, row: dict, data: dict, summary: dict, every=RE
     atomic_write_text(path, "{\n" + ",\n".join(parts) + "\n}\n")
 
 
+def _standing_record(records, variant, dx, case, end):
+    """(row, series) of the record in ``records`` that stands in for a missing run: one that reached ``end`` or
+    was stopped by a health check; None where there is none."""
+    rec = record_path(records, variant, dx, case) if records is not None else None
+    if rec is None or not rec.exists():
+        return None
+    row, series, summary = read_record(rec)
+    return None if summary_short_of(summary, end) else (row, series)
+
+
 def read_record(path):
     """(row, data, summary) of a record written by :func:`write_record`; the series as numpy arrays."""
     rec = json.loads(Path(path).read_text())
@@ -375,7 +385,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     ``records`` (a folder): a run of the scenes' own width and air layer whose folder in ``out`` holds no finished
     run is taken from its record there (:func:`write_record`: its row, summary and curves) instead of being run,
     and the record of every such run finished in ``out`` is written there."""
-    from ..runner import needs_run, raise_if_signalled, run_scene, summary_short_of
+    from ..runner import raise_if_signalled, run_scene
     from .dam_break import skip_note
 
     out = Path(out)
@@ -390,8 +400,17 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     cost[(v, dx, c, width, air_top)] = n * steps
                     where = "" if (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP) else \
                         f" (width {width:g} m, air to {air_top:g} m)"
+                    d = run_dir(out, v, dx, c, width, air_top)
+                    own = (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP)
+                    if not needs_run(d, end):
+                        state = f"; finished in {d}, not run again"
+                    elif own and _standing_record(records, v, dx, c, end) is not None:
+                        state = f"; from its record {record_path(records, v, dx, c)}, not run"
+                    else:
+                        state = "; continues from its checkpoint" if (d / "checkpoint.npz").exists() else ""
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c), NOMINAL_RATES.get(v))})")
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c), NOMINAL_RATES.get(v))})"
+                          f"{state}")
     if dry_run:
         return None
     table, skipped, data, other = [], [], {}, {}
@@ -403,14 +422,14 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 own = (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP)
                 rec = record_path(records, v, dx, c) if records is not None and own else None
                 missing = needs_run(d, end)
-                if missing and rec is not None and rec.exists():
-                    row, series, summary = read_record(rec)
-                    if not summary_short_of(summary, end):  # it reached the end, or a health check stopped it
-                        print(f"case {c} ({v}, dx = {dx:g} m): from its record {rec} (its run's folder is not in {out})")
-                        row = {**row, "source": str(rec)}
-                        table.append(row)
-                        data[(v, dx, c)] = (row, series)
-                        continue
+                standing = _standing_record(records, v, dx, c, end) if missing and own else None
+                if standing is not None:
+                    row, series = standing
+                    print(f"case {c} ({v}, dx = {dx:g} m): from its record {rec} (its run's folder is not in {out})")
+                    row = {**row, "source": str(rec)}
+                    table.append(row)
+                    data[(v, dx, c)] = (row, series)
+                    continue
                 if missing:
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,

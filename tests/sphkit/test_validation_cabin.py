@@ -189,6 +189,12 @@ def test_the_records_of_finished_runs_stand_in_for_their_folders(tmp_path, capsy
     assert holds[0] == holds[1] and set(holds[1]) == set("abf")
     assert (tmp_path / "fresh" / "fig11_13_air_riemann-dx0.4.png").exists()
     assert "case 2 (riemann, dx = 0.4 m): from its record" in capsys.readouterr().out
+    cabin.validate([0.4], ["1", "2"], ["riemann"], out=tmp_path / "fresh", progress=False, records=recs, dry_run=True)
+    plan = [line for line in capsys.readouterr().out.splitlines() if line.startswith("plan:")]
+    assert len(plan) == 2  # the plan says which runs a record stands in for
+    assert all(f"from its record {recs}" in line and line.endswith("not run") for line in plan)
+    cabin.validate([0.4], ["1"], ["riemann"], out=tmp_path / "runs", progress=False, records=recs, dry_run=True)
+    assert "not run again" in capsys.readouterr().out
     short = cabin.validate([0.4], ["1"], ["riemann"], out=tmp_path / "fresh2", progress=False, records=recs,
                            end=20.0, max_cost=1)
     assert len(short["runs"]) == 1 and "not_run" in short["runs"][0]
