@@ -390,21 +390,22 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
 
     out = Path(out)
     extents = [(w, a) for w in (widths or [DEFAULT_WIDTH]) for a in (air_tops or [DEFAULT_AIR_TOP])]
-    cost = {}
+    cost, standing = {}, {}  # standing: the records that stand in for missing runs, read once
     for v in variants:
         for dx in dxs:
             for c in cases:
                 for width, air_top in extents:
                     n, steps = estimate(c, v, dx, end, _given(width, DEFAULT_WIDTH), _given(air_top, DEFAULT_AIR_TOP),
                                         overrides)
-                    cost[(v, dx, c, width, air_top)] = n * steps
-                    where = "" if (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP) else \
-                        f" (width {width:g} m, air to {air_top:g} m)"
-                    d = run_dir(out, v, dx, c, width, air_top)
+                    key = (v, dx, c, width, air_top)
+                    cost[key] = n * steps
                     own = (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP)
+                    where = "" if own else f" (width {width:g} m, air to {air_top:g} m)"
+                    d = run_dir(out, v, dx, c, width, air_top)
                     if not needs_run(d, end):
                         state = f"; finished in {d}, not run again"
-                    elif own and _standing_record(records, v, dx, c, end) is not None:
+                    elif own and (rec := _standing_record(records, v, dx, c, end)) is not None:
+                        standing[key] = rec
                         state = f"; from its record {record_path(records, v, dx, c)}, not run"
                     else:
                         state = "; continues from its checkpoint" if (d / "checkpoint.npz").exists() else ""
@@ -422,9 +423,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 own = (width, air_top) == (DEFAULT_WIDTH, DEFAULT_AIR_TOP)
                 rec = record_path(records, v, dx, c) if records is not None and own else None
                 missing = needs_run(d, end)
-                standing = _standing_record(records, v, dx, c, end) if missing and own else None
-                if standing is not None:
-                    row, series = standing
+                if missing and key in standing:
+                    row, series = standing[key]
                     print(f"case {c} ({v}, dx = {dx:g} m): from its record {rec} (its run's folder is not in {out})")
                     row = {**row, "source": str(rec)}
                     table.append(row)
