@@ -34,18 +34,21 @@ def estimate_seconds(particles: int, steps: int) -> float:
 
 
 def measured_rate(dirs) -> tuple[float, int] | None:
-    """The median particle-steps/s of the runs in ``dirs`` that have a summary (``summary.json``, written by
-    :func:`run_scene` when a call ends; the rate of that call) and how many, or None where there is none."""
+    """The median particle-steps/s of the runs in ``dirs`` that have a summary and how many, or None where there
+    is none. Each entry is a run's folder (its ``summary.json``, written by :func:`run_scene` when a call ends: the
+    rate of that call) or a record file (JSON holding that summary under ``"summary"``)."""
     rates = []
     for d in dirs:
-        f = Path(d) / "summary.json"
-        if not f.exists():
+        d = Path(d)
+        f = d if d.suffix == ".json" else d / "summary.json"
+        if not f.is_file():
             continue
         try:
-            rate = json.loads(f.read_text()).get("particle_steps_per_s")
-        except (OSError, ValueError):
+            got = json.loads(f.read_text())
+            rate = (got.get("summary", got) if f is d else got).get("particle_steps_per_s")
+        except (OSError, ValueError, AttributeError):
             continue
-        if rate and rate > 0:
+        if isinstance(rate, (int, float)) and rate > 0:
             rates.append(float(rate))
     return (float(np.median(rates)), len(rates)) if rates else None
 
@@ -57,7 +60,7 @@ def time_note(particle_steps: float, dirs=(), nominal: tuple[float, str] | None 
     slower, docs/performance.md)."""
     got = measured_rate(dirs)
     if got:
-        rate, where = got[0], f"the median of {got[1]} run(s) of this variant here"
+        rate, where = got[0], f"the median of {got[1]} run(s) of this variant here or in its records"
     elif nominal:
         rate, where = nominal[0], f"{nominal[1]}; no run of this variant here"
     else:

@@ -78,10 +78,17 @@ def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
     return Path(out) / variant / f"dx{dx:g}" / f"case{case}{tag}"
 
 
-def _rate_dirs(out, variant, dx, case):
-    """The runs whose rate stands for this one's: the same variant, dx and scene (one phase or two) in ``out``."""
-    scene = CASES[case][0]
-    return [run_dir(out, variant, dx, c) for c in CASES if CASES[c][0] == scene]
+def _rate_dirs(out, variant, dx, case, records=None):
+    """The runs whose rate stands for this one's: the same variant, dx and scene (one phase or two), each the run's
+    folder in ``out`` where it has a summary, else its record in ``records`` (:func:`record_path`) if any."""
+    scene, got = CASES[case][0], []
+    for c in CASES:
+        if CASES[c][0] != scene:
+            continue
+        d = run_dir(out, variant, dx, c)
+        rec = record_path(records, variant, dx, c) if records is not None else None
+        got.append(rec if rec is not None and not (d / "summary.json").exists() and rec.exists() else d)
+    return got
 
 
 def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=None):
@@ -410,7 +417,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     else:
                         state = "; continues from its checkpoint" if (d / "checkpoint.npz").exists() else ""
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c), NOMINAL_RATES.get(v))})"
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c, records), NOMINAL_RATES.get(v))})"
                           f"{state}")
     if dry_run:
         return None
@@ -433,7 +440,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 if missing:
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
-                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c),
+                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c, records),
                                                                        NOMINAL_RATES.get(v))})
                         if not (d / "bodies.csv").exists():
                             continue

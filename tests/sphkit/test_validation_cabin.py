@@ -49,6 +49,25 @@ def test_the_cost_line_takes_the_rate_a_run_of_the_same_scene_measured(capsys, t
     assert "0.60 M particle-steps/s" in one
 
 
+def test_the_cost_line_takes_the_rate_of_a_record_where_its_folder_is_gone(capsys, tmp_path):
+    """With --records, a record of a two-phase case prices the others where its run's folder has no summary; a
+    run's folder with a summary counts once, not again through its record."""
+    recs = tmp_path / "records"
+    recs.mkdir()
+    for c, rate in (("2", 4.0e5), ("3", 8.0e5)):
+        cabin.record_path(recs, "riemann", 0.4, c).write_text(json.dumps(
+            {"format": cabin.RECORD_FORMAT, "summary": {"particle_steps_per_s": rate}}))
+    cabin.validate([0.4], ["1", "4"], ["riemann"], dry_run=True, out=tmp_path / "runs", records=recs)
+    one, four = capsys.readouterr().out.splitlines()
+    assert "0.60 M particle-steps/s, the median of 2 run(s) of this variant here or in its records" in four
+    assert "0.60 M particle-steps/s, the Riemann cabin's runs" in one  # no one-phase record
+    d = cabin.run_dir(tmp_path / "runs", "riemann", 0.4, "3")
+    d.mkdir(parents=True)
+    (d / "summary.json").write_text(json.dumps({"particle_steps_per_s": 1.0e6}))
+    cabin.validate([0.4], ["4"], ["riemann"], dry_run=True, out=tmp_path / "runs", records=recs)
+    assert "0.70 M particle-steps/s, the median of 2 run(s)" in capsys.readouterr().out
+
+
 def test_unknown_case_and_variant_are_refused():
     with pytest.raises(ValueError, match="case '8'"):
         cabin.scene_for("8", "riemann", 0.4, 1.0, "unused")
