@@ -22,6 +22,9 @@ B_OPEN = 4.0  #: b, the broadside opening's height [m]
 BREADTH = 16.0  #: B [m]
 CENTRE_X = 35.0  #: the hull's centre line [m]
 SNAPSHOT_TIMES = (4.0, 5.0, 6.0, 10.0)  #: Fig. 10
+#: the window of the deck openings' early peak [s]: Cao et al. (section 3.3, Fig. 15) see the air leave the deck
+#: opening fastest as the flooding water closes the broadside opening, at t = 5.1 s
+EARLY_PEAK_T = 6.0
 
 #: case -> (scene, deck openings [(centre from the centre line, width)] or None for an intact hull, what it is)
 CASES = {
@@ -180,6 +183,12 @@ def _at(t, y, when):
     return float(np.interp(when, t, y)) if len(t) and t[-1] >= when - 0.05 else float("nan")  # a sample apart
 
 
+def _early_peak(t, v):
+    """The largest of ``v`` (nan where no air is there) up to :data:`EARLY_PEAK_T`."""
+    v = np.nan_to_num(np.asarray(v, dtype=float)[np.asarray(t) <= EARLY_PEAK_T], nan=0.0)
+    return float(v.max()) if len(v) else float("nan")
+
+
 def metrics(d: Path, case: str) -> dict:
     r = load(d)
     b = r["body"]
@@ -207,6 +216,7 @@ def metrics(d: Path, case: str) -> dict:
                 v = np.nan_to_num(f[col], nan=0.0)
                 row[f"peak_{col}"] = float(v.max())
                 row[f"t_peak_{col}"] = float(tf[int(np.argmax(v))])
+                row[f"peak_early_{col}"] = _early_peak(tf, f[col])
         if "pocket_area" in f:  # a pocket of >= 1 m^2 that lasts 1 s (a bubble cut off for an instant is not one)
             big = f["pocket_area"] >= 1.0
             row["t_pocket"] = float("nan")
@@ -342,11 +352,19 @@ def findings(rows: dict) -> list[dict]:
         big = [c for c in order if OPENING_SIZE[c] >= B_OPEN / 8]
         prod = [pk[c] * width[c] for c in big]
         spread = (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
+        # the early peak: a row's own, else from its series (a record's, one sample every RECORD_EVERY s)
+        early = {c: rows[c][0].get("peak_early_v_air_deck0", _early_peak(rows[c][1]["flood"]["t"],
+                                                                         rows[c][1]["flood"]["v_air_deck0"]))
+                 for c in sizes}
+        prod_e = [early[c] * width[c] for c in big]
+        spread_e = (max(prod_e) / min(prod_e)) if prod_e and min(prod_e) > 0 else float("nan")
         out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ "
                                           "1/size above b/8 (Fig. 16)",
                     "measured": "peak air velocity out of the deck opening: " + ", ".join(
                         f"case {c} ({OPENING_SIZE[c]:g} m, {width[c]:g} m as resolved) {pk[c]:.2f} m/s" for c in order)
-                        + f"; peak x resolved width from b/8 up spreads by a factor {spread:.2f}",
+                        + f"; peak x resolved width from b/8 up spreads by a factor {spread:.2f}; over t <= "
+                          f"{EARLY_PEAK_T:g} s (the broadside opening closes): " + ", ".join(
+                              f"{early[c]:.2f}" for c in order) + f" m/s, spread {spread_e:.2f}",
                     "holds": bool(falls and spread < 1.5)})
         t_max = [rows[c][0]["t_heel_max1"] for c in sizes]
         t0 = np.nanmin(t_max) if np.isfinite(t_max).any() else float("nan")

@@ -75,9 +75,9 @@ def test_unknown_case_and_variant_are_refused():
         cabin.scene_for("1", "fast", 0.4, 1.0, "unused")
 
 
-def _fake(d, heel_amp, flood_rate, deck=(), v_peak=(), pocket_at=None, t_end=15.0):
+def _fake(d, heel_amp, flood_rate, deck=(), v_peak=(), pocket_at=None, t_end=15.0, late=0.0):
     """A run's files: heel = amp sin(pi t / 6) (first maximum at 3 s), flood = rate t, the deck openings' air
-    velocity peaking at v_peak at 5 s."""
+    velocity peaking at v_peak at 5 s (and at ``late`` at 12 s)."""
     d.mkdir(parents=True)
     t = np.linspace(0.0, t_end, 301)
     th = np.radians(heel_amp * np.sin(np.pi * t / 6.0))
@@ -90,7 +90,7 @@ def _fake(d, heel_amp, flood_rate, deck=(), v_peak=(), pocket_at=None, t_end=15.
     for a in t:
         vals = [a, flood_rate * a, 60.0 - flood_rate * a, -1.0, 0.5]
         for v in v_peak:
-            vals += [0.0, v * np.exp(-((a - 5.0) ** 2))]
+            vals += [0.0, v * np.exp(-((a - 5.0) ** 2)) + late * np.exp(-((a - 12.0) ** 2))]
         pocket = 2.0 if (pocket_at is not None and a >= pocket_at) else 0.0
         vals += [1 if pocket else 0, pocket]
         lines.append(",".join(f"{x:.6g}" for x in vals))
@@ -121,6 +121,22 @@ def test_findings_are_measured_from_the_runs(tmp_path, capsys):
     assert json.loads((tmp_path / "metrics.json").read_text())["findings"]
     out = capsys.readouterr().out
     assert "finding (a) riemann dx=0.4: holds" in out
+
+
+def test_the_deck_openings_early_peak_is_reported_beside_the_whole_runs(tmp_path):
+    """Finding (c) is judged on each run's largest air velocity out of the deck opening; the peak up to
+    EARLY_PEAK_T (as the broadside opening closes, where the paper sees it) is reported beside it."""
+    root = tmp_path / "riemann" / "dx0.4"
+    for c, v, late in (("3", 2.0, 10.0), ("4", 4.0, 0.0), ("5", 8.0, 0.0)):
+        _fake(root / f"case{c}", 19.0, 2.5, deck=["deck0"], v_peak=[v], late=late)
+    res = cabin.validate([0.4], ["3", "4", "5"], ["riemann"], out=tmp_path, progress=False)
+    c = {x["id"]: x for x in res["findings"]["riemann dx=0.4"]}["c"]
+    assert c["holds"] is False  # b/2's late 10 m/s: the whole run's peak does not fall as the opening grows
+    assert "spreads by a factor 5.00" in c["measured"]  # 10 x 2 against 8 x 0.5 (and 4 x 1)
+    assert "8.00, 4.00, 2.00 m/s, spread 1.00" in c["measured"]
+    rows = {r["case"]: r for r in res["runs"]}
+    assert rows["3"]["peak_early_v_air_deck0"] == pytest.approx(2.0, rel=1e-3)
+    assert rows["3"]["peak_v_air_deck0"] == pytest.approx(10.0, rel=1e-3)
 
 
 def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
