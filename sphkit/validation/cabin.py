@@ -504,7 +504,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
         tt = np.linspace(0.0, t_end, 300)
         dh = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"]))
                     - np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()
-        hmax = np.abs(heel_deg(ref["body"])).max()
+        hmax = np.abs(np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()  # over the common time
         t1 = data[(v, dx, c)][0]["t_heel_max1"]
         t1 = t1 if np.isfinite(t1) else t_end
         t_first = tt[tt <= t1]
@@ -517,7 +517,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
         if "flood" in r and "flood" in ref:
             row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
                                                  - np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])).max())
-            row["flood_max"] = float(ref["flood"]["area_water"].max())
+            row["flood_max"] = float(np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"]).max())
         extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
     _charts(out, data)

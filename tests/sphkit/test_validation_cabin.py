@@ -171,6 +171,19 @@ def test_two_widths_report_how_much_the_heel_changes(tmp_path, capsys):
     assert "width 100 m" in capsys.readouterr().out
 
 
+def test_an_extent_is_compared_over_the_time_both_runs_have(tmp_path):
+    """A shorter run in another extent is compared up to its end, and the reference's largest heel is taken over
+    that time too (20 sin(pi t / 6) up to t = 2 s: 17.3 deg, not the 20 deg it reaches at 3 s)."""
+    root = tmp_path / "riemann" / "dx0.4"
+    _fake(root / "case1", 20.0, 4.0)
+    _fake(root / "case1-air12", 20.0, 4.0, t_end=2.0)
+    (e,) = cabin.validate([0.4], ["1"], ["riemann"], end=2.0, out=tmp_path, progress=False,
+                          air_tops=[8.0, 12.0])["extent"]
+    assert e["t_end"] == pytest.approx(2.0)
+    assert e["heel_abs_max_deg"] == pytest.approx(20.0 * np.sin(np.pi / 3.0), rel=1e-3)
+    assert e["heel_diff_max_deg"] < 0.01 and e["flood_max"] == pytest.approx(8.0, rel=1e-3)
+
+
 def test_a_case_stopped_by_a_signal_stops_the_command(tmp_path, monkeypatch):
     """SIGTERM during case 1 checkpoints it and ends ``validate``: case 2 is not started (a stop is a stop)."""
     import sphkit.runner
