@@ -350,22 +350,23 @@ def findings(rows: dict) -> list[dict]:
         order = sorted(sizes, key=lambda c: OPENING_SIZE[c])
         falls = all(pk[a] >= pk[b] for a, b in zip(order, order[1:]))
         big = [c for c in order if OPENING_SIZE[c] >= B_OPEN / 8]
-        prod = [pk[c] * width[c] for c in big]
-        spread = (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
+
+        def spread(peak):  # of peak x resolved width from b/8 up: 1 where the peak goes as 1/size
+            prod = [peak[c] * width[c] for c in big]
+            return (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
+
         # the early peak: a row's own, else from its series (a record's, one sample every RECORD_EVERY s)
-        early = {c: rows[c][0].get("peak_early_v_air_deck0", _early_peak(rows[c][1]["flood"]["t"],
-                                                                         rows[c][1]["flood"]["v_air_deck0"]))
-                 for c in sizes}
-        prod_e = [early[c] * width[c] for c in big]
-        spread_e = (max(prod_e) / min(prod_e)) if prod_e and min(prod_e) > 0 else float("nan")
+        early = {c: rows[c][0]["peak_early_v_air_deck0"] if "peak_early_v_air_deck0" in rows[c][0]
+                 else _early_peak(rows[c][1]["flood"]["t"], rows[c][1]["flood"]["v_air_deck0"]) for c in sizes}
+        spread_all, spread_e = spread(pk), spread(early)
         out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ "
                                           "1/size above b/8 (Fig. 16)",
                     "measured": "peak air velocity out of the deck opening: " + ", ".join(
                         f"case {c} ({OPENING_SIZE[c]:g} m, {width[c]:g} m as resolved) {pk[c]:.2f} m/s" for c in order)
-                        + f"; peak x resolved width from b/8 up spreads by a factor {spread:.2f}; over t <= "
+                        + f"; peak x resolved width from b/8 up spreads by a factor {spread_all:.2f}; over t <= "
                           f"{EARLY_PEAK_T:g} s (the broadside opening closes): " + ", ".join(
                               f"{early[c]:.2f}" for c in order) + f" m/s, spread {spread_e:.2f}",
-                    "holds": bool(falls and spread < 1.5)})
+                    "holds": bool(falls and spread_all < 1.5)})
         t_max = [rows[c][0]["t_heel_max1"] for c in sizes]
         t0 = np.nanmin(t_max) if np.isfinite(t_max).any() else float("nan")
         if np.isfinite(t0):
@@ -501,23 +502,22 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
             continue
         ref = data[(v, dx, c)][1]
         t_end = min(ref["body"]["time"][-1], r["body"]["time"][-1])
-        tt = np.linspace(0.0, t_end, 300)
-        dh = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"]))
-                    - np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()
-        hmax = np.abs(np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))).max()  # over the common time
+        tt = np.linspace(0.0, t_end, 300)  # the time both runs have
+        heel_ref = np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))
+        dheel = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"])) - heel_ref)
+        dh, hmax = dheel.max(), np.abs(heel_ref).max()
         t1 = data[(v, dx, c)][0]["t_heel_max1"]
         t1 = t1 if np.isfinite(t1) else t_end
-        t_first = tt[tt <= t1]
-        dh1 = np.abs(np.interp(t_first, r["body"]["time"], heel_deg(r["body"]))
-                     - np.interp(t_first, ref["body"]["time"], heel_deg(ref["body"]))).max() if len(t_first) else 0.0
+        first = tt <= t1
+        dh1 = dheel[first].max() if first.any() else 0.0
         row = {"case": c, "variant": v, "dx": dx, "reference": list(extents[0]), "width": width, "air_top": air_top,
                "t_end": float(t_end), "heel_diff_max_deg": float(dh), "heel_abs_max_deg": float(hmax),
                "t_heel_max1": float(t1), "heel_diff_to_max1_deg": float(dh1),
                "heel_max1_deg": float(data[(v, dx, c)][0]["heel_max1"])}
         if "flood" in r and "flood" in ref:
-            row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
-                                                 - np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])).max())
-            row["flood_max"] = float(np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"]).max())
+            flood_ref = np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])
+            row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"]) - flood_ref).max())
+            row["flood_max"] = float(flood_ref.max())
         extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
     _charts(out, data)
