@@ -304,6 +304,11 @@ def findings(rows: dict) -> list[dict]:
     def have(*cs):
         return all(c in rows for c in cs)
 
+    def early(c, col):  # the early peak: a row's own, else from its series (a record's, every RECORD_EVERY s)
+        row = rows[c][0]
+        return row[f"peak_early_{col}"] if f"peak_early_{col}" in row else _early_peak(rows[c][1]["flood"]["t"],
+                                                                                        rows[c][1]["flood"][col])
+
     if have("1", "2"):
         f1, f2 = rows["1"][1].get("flood"), rows["2"][1].get("flood")
         ts = np.arange(2.0, 8.01, 0.5)
@@ -355,17 +360,15 @@ def findings(rows: dict) -> list[dict]:
             prod = [peak[c] * width[c] for c in big]
             return (max(prod) / min(prod)) if prod and min(prod) > 0 else float("nan")
 
-        # the early peak: a row's own, else from its series (a record's, one sample every RECORD_EVERY s)
-        early = {c: rows[c][0]["peak_early_v_air_deck0"] if "peak_early_v_air_deck0" in rows[c][0]
-                 else _early_peak(rows[c][1]["flood"]["t"], rows[c][1]["flood"]["v_air_deck0"]) for c in sizes}
-        spread_all, spread_e = spread(pk), spread(early)
+        pk_e = {c: early(c, "v_air_deck0") for c in sizes}
+        spread_all, spread_e = spread(pk), spread(pk_e)
         out.append({"id": "c", "finding": "the deck-opening centre velocity falls as the opening grows, its peak ~ "
                                           "1/size above b/8 (Fig. 16)",
                     "measured": "peak air velocity out of the deck opening: " + ", ".join(
                         f"case {c} ({OPENING_SIZE[c]:g} m, {width[c]:g} m as resolved) {pk[c]:.2f} m/s" for c in order)
                         + f"; peak x resolved width from b/8 up spreads by a factor {spread_all:.2f}; over t <= "
                           f"{EARLY_PEAK_T:g} s (the broadside opening closes): " + ", ".join(
-                              f"{early[c]:.2f}" for c in order) + f" m/s, spread {spread_e:.2f}",
+                              f"{pk_e[c]:.2f}" for c in order) + f" m/s, spread {spread_e:.2f}",
                     "holds": bool(falls and spread_all < 1.5)})
         t_max = [rows[c][0]["t_heel_max1"] for c in sizes]
         t0 = np.nanmin(t_max) if np.isfinite(t_max).any() else float("nan")
@@ -389,7 +392,9 @@ def findings(rows: dict) -> list[dict]:
         out.append({"id": "e", "finding": "three openings give a smaller centre velocity than one of the same total "
                                           "width (Fig. 21)",
                     "measured": f"peak air velocity at the centre opening: one of b/4 {v4:.2f} m/s, the centre one of "
-                                f"three b/12 {v7:.2f} m/s (total widths as resolved {w4:g} and {w7:g} m)",
+                                f"three b/12 {v7:.2f} m/s (total widths as resolved {w4:g} and {w7:g} m); over t <= "
+                                f"{EARLY_PEAK_T:g} s: {early('4', 'v_air_deck0'):.2f} and "
+                                f"{early('7', 'v_air_deck1'):.2f} m/s",
                     "holds": bool(v7 < v4)})
     if have("2"):
         tp = rows["2"][0].get("t_pocket", float("nan"))
@@ -614,9 +619,9 @@ def _charts(out: Path, data: dict):
                     ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"], tag,
                     out / f"fig16_19_opening_size_{tag}.png", legend=7)
         # Figs 21-22: one opening against three
-        if "4" in runs and "7" in runs:
+        if "4" in runs or "7" in runs:
             fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
-            for c in ("4", "7"):
+            for c in [c for c in ("4", "7") if c in runs]:
                 b, f = runs[c]["body"], runs[c]["flood"]
                 axs[0].plot(b["time"], heel_deg(b), label=f"case {c}")
                 axs[1].plot(b["x"], b["z"], label=f"case {c}")

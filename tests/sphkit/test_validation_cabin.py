@@ -113,11 +113,13 @@ def test_findings_are_measured_from_the_runs(tmp_path, capsys):
     assert f["a"]["holds"] and "mean 0.50" in f["a"]["measured"]
     assert f["c"]["holds"]  # 2, 4, 8 m/s at b/2, b/4, b/8: peak x size constant
     assert f["e"]["holds"] and f["f"]["holds"] and "13.2" in f["f"]["measured"]
+    assert "over t <= 6 s: 4.00 and 3.50 m/s" in f["e"]["measured"]  # b/4's and the centre b/12's early peaks
     rows = {r["case"]: r for r in res["runs"]}
     assert rows["1"]["t_heel_max1"] == pytest.approx(3.0, abs=0.06)
     assert rows["4"]["peak_v_air_deck0"] == pytest.approx(4.0, rel=1e-3)
     assert (tmp_path / "fig11_13_air_riemann-dx0.4.png").exists()
     assert (tmp_path / "fig16_19_opening_size_riemann-dx0.4.png").exists()
+    assert (tmp_path / "fig21_22_openings_riemann-dx0.4.png").exists()
     assert json.loads((tmp_path / "metrics.json").read_text())["findings"]
     out = capsys.readouterr().out
     assert "finding (a) riemann dx=0.4: holds" in out
@@ -137,6 +139,15 @@ def test_the_deck_openings_early_peak_is_reported_beside_the_whole_runs(tmp_path
     rows = {r["case"]: r for r in res["runs"]}
     assert rows["3"]["peak_early_v_air_deck0"] == pytest.approx(2.0, rel=1e-3)
     assert rows["3"]["peak_v_air_deck0"] == pytest.approx(10.0, rel=1e-3)
+
+
+def test_three_openings_are_charted_without_the_one_to_compare(tmp_path):
+    """Case 7 alone (case 4 not run): its three openings are charted, and finding (e) waits for case 4."""
+    _fake(tmp_path / "riemann" / "dx0.4" / "case7", 18.0, 2.4, deck=["deck0", "deck1", "deck2"], v_peak=[3.0, 3.5, 3.0])
+    res = cabin.validate([0.4], ["7"], ["riemann"], out=tmp_path, progress=False)
+    assert "e" not in {x["id"] for x in res["findings"].get("riemann dx=0.4", [])}
+    assert (tmp_path / "fig21_22_openings_riemann-dx0.4.png").exists()
+    assert {r["case"]: r for r in res["runs"]}["7"]["peak_v_air_deck1"] == pytest.approx(3.5, rel=1e-3)
 
 
 def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
