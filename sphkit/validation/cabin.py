@@ -521,7 +521,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                "heel_max1_deg": float(data[(v, dx, c)][0]["heel_max1"])}
         if "flood" in r and "flood" in ref:
             flood_ref = np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])
-            row["flood_diff_max"] = float(np.abs(np.interp(tt, r["flood"]["t"], r["flood"]["area_water"]) - flood_ref).max())
+            flood = np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
+            row["flood_diff_max"] = float(np.abs(flood - flood_ref).max())
             row["flood_max"] = float(flood_ref.max())
         extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
@@ -619,9 +620,10 @@ def _charts(out: Path, data: dict):
                     ["Fig. 17", "Fig. 18", "Fig. 19a", "Fig. 19b", "Fig. 16"], tag,
                     out / f"fig16_19_opening_size_{tag}.png", legend=7)
         # Figs 21-22: one opening against three
-        if "4" in runs or "7" in runs:
+        pair = [c for c in ("4", "7") if c in runs]
+        if pair:
             fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
-            for c in [c for c in ("4", "7") if c in runs]:
+            for c in pair:
                 b, f = runs[c]["body"], runs[c]["flood"]
                 axs[0].plot(b["time"], heel_deg(b), label=f"case {c}")
                 axs[1].plot(b["x"], b["z"], label=f"case {c}")
