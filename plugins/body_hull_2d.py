@@ -137,6 +137,10 @@ class HullSection2D(RigidMotion2D):
         return u_section(self.center_x, self.keel + t, self.breadth - 2 * t, self.depth - 2 * t,
                          max(self.bilge_radius - t, 0.0))
 
+    def hold_area(self, dx) -> float:
+        """The hold's area per unit length [m^2] (it shrinks as the plating's thickness grows with dx)."""
+        return area_below(self.hold(dx), math.inf)
+
     def opening_cuts(self, dx):
         """(name, rectangle ((xmin, zmin), (xmax, zmax)), centre, outward normal, resolved width) of each opening:
         the rectangle spans the plating and holds the width / dx lattice columns (rows), rounded half up, nearest

@@ -407,6 +407,80 @@ def findings(rows: dict) -> list[dict]:
     return out
 
 
+def hold_area(case, variant, dx) -> float:
+    """The hold's area [m^2] of the case's hull at ``dx`` (the plating is a number of particle rows, so the hold
+    grows as dx falls)."""
+    import tempfile
+
+    from ..plugins import get_registry
+
+    hull = scene_for(case, variant, dx, 1.0, tempfile.gettempdir()).bodies[0]
+    return float(get_registry().create("body", hull).hold_area(dx))
+
+
+def convergence(data: dict) -> list[dict]:
+    """Each case and variant run at two or more dx (``data``: {(variant, dx, case): (row, series)}), against its
+    finest level: the first maximum heel, the heel to the other side after it, the water in the hold as a fraction
+    of the hold (which grows as dx falls), and how far each coarser level's heel and flood fraction are from the
+    finest's up to the finest's first maximum and over the time both runs have."""
+    out = []
+    for v, c in sorted({(v, c) for v, _, c in data}):
+        dxs = sorted(dx for vv, dx, cc in data if (vv, cc) == (v, c))
+        if len(dxs) < 2:
+            continue
+        fine = data[(v, dxs[0], c)]
+        t1 = fine[0]["t_heel_max1"]
+        levels = []
+        for dx in dxs:
+            row, ser = data[(v, dx, c)]
+            b, f = ser["body"], ser.get("flood")
+            area = hold_area(c, v, dx)
+            lev = {"dx": dx, "hold_area": area, "t_end": float(b["time"][-1]), "heel_max1": row["heel_max1"],
+                   "t_heel_max1": row["t_heel_max1"], "heel_min_after": row["heel_min_after"],
+                   "dzG_t6": row.get("dzG_t6", float("nan"))}
+            for when in (4.0, 6.0, 10.0):
+                lev[f"flood_frac_t{when:g}"] = row.get(f"flood_t{when:g}", float("nan")) / area
+            if dx != dxs[0]:
+                fb, ff = fine[1]["body"], fine[1].get("flood")
+                t_end = min(b["time"][-1], fb["time"][-1])
+                tt = np.linspace(0.0, t_end, 400)
+                dh = np.abs(np.interp(tt, b["time"], heel_deg(b)) - np.interp(tt, fb["time"], heel_deg(fb)))
+                early = tt <= t1 if np.isfinite(t1) else np.zeros(len(tt), bool)
+                lev["heel_diff_to_max1_deg"] = float(dh[early].max()) if early.any() else float("nan")
+                lev["heel_diff_max_deg"] = float(dh.max())
+                if f is not None and ff is not None:
+                    fine_area = hold_area(c, v, dxs[0])
+                    df = np.abs(np.interp(tt, f["t"], f["area_water"]) / area
+                                - np.interp(tt, ff["t"], ff["area_water"]) / fine_area)
+                    lev["flood_frac_diff_to_max1"] = float(df[early].max()) if early.any() else float("nan")
+                    lev["flood_frac_diff_max"] = float(df.max())
+                lev["t_common"] = float(t_end)
+            levels.append(lev)
+        out.append({"case": c, "variant": v, "reference_dx": dxs[0], "levels": levels})
+    return out
+
+
+def convergence_line(conv: dict) -> str:
+    """One printed line of :func:`convergence`'s entry."""
+    def g(x, fmt):
+        return format(x, fmt) if isinstance(x, (int, float)) and np.isfinite(x) else "-"
+
+    ls = conv["levels"]
+    head = (f"convergence: case {conv['case']} {conv['variant']}, dx = "
+            + " / ".join(f"{lv['dx']:g}" for lv in ls) + " m: hold " + " / ".join(g(lv["hold_area"], ".1f") for lv in ls)
+            + " m^2; first maximum heel " + " / ".join(f"{g(lv['heel_max1'], '.2f')} deg ({g(lv['t_heel_max1'], '.2f')} s)"
+                                                       for lv in ls)
+            + "; heel to the other side after it " + " / ".join(g(lv["heel_min_after"], ".1f") for lv in ls) + " deg"
+            + "; water / hold at 4, 6, 10 s " + " / ".join(
+                ", ".join(g(lv[f"flood_frac_t{w}"], ".3f") for w in (4, 6, 10)) for lv in ls))
+    diffs = [f"dx = {lv['dx']:g} m (to t = {lv['t_common']:.1f} s): heel within {g(lv['heel_diff_to_max1_deg'], '.2f')} "
+             f"deg up to dx = {conv['reference_dx']:g} m's first maximum, {g(lv['heel_diff_max_deg'], '.1f')} deg in all"
+             + (f"; water / hold within {g(lv['flood_frac_diff_to_max1'], '.3f')} and "
+                f"{g(lv['flood_frac_diff_max'], '.3f')}" if "flood_frac_diff_max" in lv else "")
+             for lv in ls[1:]]
+    return head + "; against the finest: " + "; ".join(diffs)
+
+
 # --------------------------------------------------------------------------- the command
 def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=True, dry_run=False, max_cost=None,
              widths=None, air_tops=None, overrides=None, resume_changed=False, records=None):
@@ -501,6 +575,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
             rows = {c: data[(v, dx, c)] for c in cases if (v, dx, c) in data}
             if rows:
                 checks[f"{v} dx={dx:g}"] = findings(rows)
+    conv = convergence(data)
     extent = []  # how much the heel and the flood change with the domain's width or the air layer
     for (v, dx, c, width, air_top), r in other.items():
         if (v, dx, c) not in data:
@@ -531,8 +606,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     name = "metrics.json" if extents == [(DEFAULT_WIDTH, DEFAULT_AIR_TOP)] else \
         "metrics_extent_w{}_air{}.json".format("-".join(f"{w:g}" for w in (widths or [DEFAULT_WIDTH])),
                                                "-".join(f"{a:g}" for a in (air_tops or [DEFAULT_AIR_TOP])))
-    (out / name).write_text(json.dumps({"runs": table + skipped, "findings": checks, "extent": extent},
-                                       indent=1, default=float))
+    (out / name).write_text(json.dumps({"runs": table + skipped, "findings": checks, "extent": extent,
+                                        "convergence": conv}, indent=1, default=float))
     for row in table:
         print(" ".join(f"{k}={val:.4g}" if isinstance(val, float) else f"{k}={val}" for k, val in row.items()))
     for m in skipped:
@@ -545,11 +620,13 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
               f"({e['heel_max1_deg']:.1f} deg at {e['t_heel_max1']:.2f} s), {e['heel_diff_max_deg']:.2f} deg to the end "
               f"(of {e['heel_abs_max_deg']:.1f})"
               + (f", the flood by {e['flood_diff_max']:.2f} m^2 (of {e['flood_max']:.1f})" if "flood_max" in e else ""))
+    for cv in conv:
+        print(convergence_line(cv))
     for key, fs in checks.items():
         for f in fs:
             mark = {True: "holds", False: "DOES NOT HOLD", None: "n/a"}[f["holds"]]
             print(f"finding ({f['id']}) {key}: {mark}: {f['measured']}  [{f['finding']}]")
-    return {"runs": table + skipped, "findings": checks, "extent": extent}
+    return {"runs": table + skipped, "findings": checks, "extent": extent, "convergence": conv}
 
 
 def markdown_table(table) -> str:
@@ -638,6 +715,21 @@ def _charts(out: Path, data: dict):
                                 ("fig15_deck_openings", ("6", "5", "4", "3"), (5.0, 7.0)),
                                 ("fig20_openings", ("4", "7"), (3.0, 6.0))):
             _snapshots(out, v, dx, [c for c in cs if c in with_snaps], times, f"{name}_{tag}.png")
+    # the same case at several dx: heel, the water in the hold as a fraction of the hold, and the sinking
+    for v, c in sorted({(v, c) for v, _, c in data}):
+        dxs = sorted(dx for vv, dx, cc in data if (vv, cc) == (v, c))
+        if len(dxs) < 2:
+            continue
+        fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
+        for dx in dxs:
+            b, f = data[(v, dx, c)][1]["body"], data[(v, dx, c)][1].get("flood")
+            lab = f"dx = {dx:g} m"
+            axs[0].plot(b["time"], heel_deg(b), label=lab)
+            if f is not None:
+                axs[1].plot(f["t"], f["area_water"] / hold_area(c, v, dx), label=lab)
+            axs[2].plot(b["time"], b["z"] - b["z"][0], label=lab)
+        _finish(fig, axs, ["heel [deg]", "water in the hold / the hold", "z_G - z_G0 [m]"],
+                ["Fig. 11", "Fig. 13", "Fig. 12b"], f"{v}, case {c}", out / f"convergence_case{c}_{v}.png", legend=8)
 
 
 def _finish(fig, axs, ylabels, titles, tag, path, legend, xlabels=None, every_legend=False):

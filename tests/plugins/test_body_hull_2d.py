@@ -24,6 +24,16 @@ def test_mass_is_the_displaced_water_and_inertia_m_k2():
     assert hull(mass=5.0e4).mass == 5.0e4  # given, not derived
 
 
+def test_the_hold_shrinks_by_the_platings_rows():
+    """The hold is the outline offset inward by plating_layers x dx: (B - 2t)(D - 2t) less the bilge corners of
+    radius r - t."""
+    for dx in (0.4, 0.2, 0.1):
+        t, r = 3 * dx, 2.0 - 3 * dx
+        area = (16.0 - 2 * t) * (8.5 - 2 * t) - 2 * r**2 * (1 - math.pi / 4)
+        assert hull(bilge_radius=2.0).hold_area(dx) == pytest.approx(area, rel=1e-3)
+    assert hull(plating_layers=4).hold_area(0.2) < hull(plating_layers=3).hold_area(0.2)
+
+
 def test_plating_rows_and_openings_resolved_on_the_lattice():
     dx = 0.2
     h = hull(deck_openings=[{"center": 0.0, "width": 1.0}, {"center": 5.0, "width": 0.5}])

@@ -150,6 +150,32 @@ def test_three_openings_are_charted_without_the_one_to_compare(tmp_path):
     assert {r["case"]: r for r in res["runs"]}["7"]["peak_v_air_deck1"] == pytest.approx(3.5, rel=1e-3)
 
 
+def test_a_case_at_two_dx_is_compared_with_the_finer(tmp_path, capsys):
+    """Case 1 at dx = 0.4 and 0.2 m: each level's heel against the finer's, and the water in the hold as a fraction
+    of each level's own hold (3 plating rows: the hold grows as dx falls), so the same m^2 is a larger fraction of
+    the coarser hold."""
+    _fake(tmp_path / "riemann" / "dx0.4" / "case1", 21.0, 4.0)
+    _fake(tmp_path / "riemann" / "dx0.2" / "case1", 20.0, 4.0)
+    res = cabin.validate([0.4, 0.2], ["1"], ["riemann"], out=tmp_path, progress=False)
+    (cv,) = res["convergence"]
+    fine, coarse = cv["levels"]
+    assert cv["reference_dx"] == 0.2 and fine["dx"] == 0.2 and "heel_diff_max_deg" not in fine
+    assert coarse["heel_diff_max_deg"] == pytest.approx(1.0, abs=0.02)
+    assert coarse["heel_diff_to_max1_deg"] == pytest.approx(1.0, abs=0.02)  # at the first maximum, t = 3 s
+    a_coarse, a_fine = cabin.hold_area("1", "riemann", 0.4), cabin.hold_area("1", "riemann", 0.2)
+    assert a_coarse < a_fine
+    assert coarse["flood_frac_t4"] == pytest.approx(16.0 / a_coarse, rel=1e-3)
+    assert coarse["flood_frac_diff_max"] == pytest.approx(60.0 * (1 / a_coarse - 1 / a_fine), rel=1e-2)  # at 15 s
+    assert (tmp_path / "convergence_case1_riemann.png").exists()
+    assert json.loads((tmp_path / "metrics.json").read_text())["convergence"][0]["case"] == "1"
+    assert "convergence: case 1 riemann, dx = 0.2 / 0.4 m" in capsys.readouterr().out
+
+
+def test_one_dx_has_no_convergence_entry(tmp_path):
+    _fake(tmp_path / "riemann" / "dx0.4" / "case1", 20.0, 4.0)
+    assert cabin.validate([0.4], ["1"], ["riemann"], out=tmp_path, progress=False)["convergence"] == []
+
+
 def test_a_finding_the_runs_contradict_does_not_hold(tmp_path):
     root = tmp_path / "riemann" / "dx0.4"
     _fake(root / "case1", 20.0, 4.0)
