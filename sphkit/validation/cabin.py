@@ -407,6 +407,20 @@ def findings(rows: dict) -> list[dict]:
     return out
 
 
+def _against(ref, run, ref_area=1.0, area=1.0, n=300):
+    """``run``'s series against ``ref``'s on the time both have: (t, ref's heel, |heel difference|, ref's water in
+    the hold / ``ref_area``, |difference of water / area|); the last two None where either has no flooding."""
+    t_end = min(ref["body"]["time"][-1], run["body"]["time"][-1])
+    tt = np.linspace(0.0, t_end, n)
+    heel_ref = np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))
+    dheel = np.abs(np.interp(tt, run["body"]["time"], heel_deg(run["body"])) - heel_ref)
+    if "flood" not in ref or "flood" not in run:
+        return tt, heel_ref, dheel, None, None
+    flood_ref = np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"]) / ref_area
+    dflood = np.abs(np.interp(tt, run["flood"]["t"], run["flood"]["area_water"]) / area - flood_ref)
+    return tt, heel_ref, dheel, flood_ref, dflood
+
+
 def hold_area(case, variant, dx) -> float:
     """The hold's area [m^2] of the case's hull at ``dx`` (the plating is a number of particle rows, so the hold
     grows as dx falls)."""
@@ -430,31 +444,24 @@ def convergence(data: dict) -> list[dict]:
             continue
         fine = data[(v, dxs[0], c)]
         t1 = fine[0]["t_heel_max1"]
+        areas = {dx: hold_area(c, v, dx) for dx in dxs}
         levels = []
         for dx in dxs:
             row, ser = data[(v, dx, c)]
-            b, f = ser["body"], ser.get("flood")
-            area = hold_area(c, v, dx)
-            lev = {"dx": dx, "hold_area": area, "t_end": float(b["time"][-1]), "heel_max1": row["heel_max1"],
-                   "t_heel_max1": row["t_heel_max1"], "heel_min_after": row["heel_min_after"],
-                   "dzG_t6": row.get("dzG_t6", float("nan"))}
+            lev = {"dx": dx, "hold_area": areas[dx], "t_end": float(ser["body"]["time"][-1]),
+                   "heel_max1": row["heel_max1"], "t_heel_max1": row["t_heel_max1"],
+                   "heel_min_after": row["heel_min_after"], "dzG_t6": row.get("dzG_t6", float("nan"))}
             for when in (4.0, 6.0, 10.0):
-                lev[f"flood_frac_t{when:g}"] = row.get(f"flood_t{when:g}", float("nan")) / area
+                lev[f"flood_frac_t{when:g}"] = row.get(f"flood_t{when:g}", float("nan")) / areas[dx]
             if dx != dxs[0]:
-                fb, ff = fine[1]["body"], fine[1].get("flood")
-                t_end = min(b["time"][-1], fb["time"][-1])
-                tt = np.linspace(0.0, t_end, 400)
-                dh = np.abs(np.interp(tt, b["time"], heel_deg(b)) - np.interp(tt, fb["time"], heel_deg(fb)))
+                tt, _, dh, _, df = _against(fine[1], ser, areas[dxs[0]], areas[dx])
                 early = tt <= t1 if np.isfinite(t1) else np.zeros(len(tt), bool)
                 lev["heel_diff_to_max1_deg"] = float(dh[early].max()) if early.any() else float("nan")
                 lev["heel_diff_max_deg"] = float(dh.max())
-                if f is not None and ff is not None:
-                    fine_area = hold_area(c, v, dxs[0])
-                    df = np.abs(np.interp(tt, f["t"], f["area_water"]) / area
-                                - np.interp(tt, ff["t"], ff["area_water"]) / fine_area)
+                if df is not None:
                     lev["flood_frac_diff_to_max1"] = float(df[early].max()) if early.any() else float("nan")
                     lev["flood_frac_diff_max"] = float(df.max())
-                lev["t_common"] = float(t_end)
+                lev["t_common"] = float(tt[-1])
             levels.append(lev)
         out.append({"case": c, "variant": v, "reference_dx": dxs[0], "levels": levels})
     return out
@@ -580,11 +587,8 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
     for (v, dx, c, width, air_top), r in other.items():
         if (v, dx, c) not in data:
             continue
-        ref = data[(v, dx, c)][1]
-        t_end = min(ref["body"]["time"][-1], r["body"]["time"][-1])
-        tt = np.linspace(0.0, t_end, 300)  # the time both runs have
-        heel_ref = np.interp(tt, ref["body"]["time"], heel_deg(ref["body"]))
-        dheel = np.abs(np.interp(tt, r["body"]["time"], heel_deg(r["body"])) - heel_ref)
+        tt, heel_ref, dheel, flood_ref, dflood = _against(data[(v, dx, c)][1], r)
+        t_end = tt[-1]
         dh, hmax = dheel.max(), np.abs(heel_ref).max()
         t1 = data[(v, dx, c)][0]["t_heel_max1"]
         t1 = t1 if np.isfinite(t1) else t_end
@@ -594,14 +598,12 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                "t_end": float(t_end), "heel_diff_max_deg": float(dh), "heel_abs_max_deg": float(hmax),
                "t_heel_max1": float(t1), "heel_diff_to_max1_deg": float(dh1),
                "heel_max1_deg": float(data[(v, dx, c)][0]["heel_max1"])}
-        if "flood" in r and "flood" in ref:
-            flood_ref = np.interp(tt, ref["flood"]["t"], ref["flood"]["area_water"])
-            flood = np.interp(tt, r["flood"]["t"], r["flood"]["area_water"])
-            row["flood_diff_max"] = float(np.abs(flood - flood_ref).max())
+        if dflood is not None:
+            row["flood_diff_max"] = float(dflood.max())
             row["flood_max"] = float(flood_ref.max())
         extent.append(row)
     out.mkdir(parents=True, exist_ok=True)
-    _charts(out, data)
+    _charts(out, data, conv)
     # the extent studies keep their own file, so that the cases' metrics.json is not overwritten by them
     name = "metrics.json" if extents == [(DEFAULT_WIDTH, DEFAULT_AIR_TOP)] else \
         "metrics_extent_w{}_air{}.json".format("-".join(f"{w:g}" for w in (widths or [DEFAULT_WIDTH])),
@@ -654,7 +656,7 @@ def _given(value, default):
 
 
 # --------------------------------------------------------------------------- charts
-def _charts(out: Path, data: dict):
+def _charts(out: Path, data: dict, conv=()):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -716,17 +718,15 @@ def _charts(out: Path, data: dict):
                                 ("fig20_openings", ("4", "7"), (3.0, 6.0))):
             _snapshots(out, v, dx, [c for c in cs if c in with_snaps], times, f"{name}_{tag}.png")
     # the same case at several dx: heel, the water in the hold as a fraction of the hold, and the sinking
-    for v, c in sorted({(v, c) for v, _, c in data}):
-        dxs = sorted(dx for vv, dx, cc in data if (vv, cc) == (v, c))
-        if len(dxs) < 2:
-            continue
+    for cv in conv:  # convergence()'s entries: the cases run at two or more dx
+        v, c = cv["variant"], cv["case"]
         fig, axs = plt.subplots(1, 3, figsize=(14, 3.8))
-        for dx in dxs:
-            b, f = data[(v, dx, c)][1]["body"], data[(v, dx, c)][1].get("flood")
-            lab = f"dx = {dx:g} m"
+        for lev in cv["levels"]:
+            b, f = data[(v, lev["dx"], c)][1]["body"], data[(v, lev["dx"], c)][1].get("flood")
+            lab = f"dx = {lev['dx']:g} m"
             axs[0].plot(b["time"], heel_deg(b), label=lab)
             if f is not None:
-                axs[1].plot(f["t"], f["area_water"] / hold_area(c, v, dx), label=lab)
+                axs[1].plot(f["t"], f["area_water"] / lev["hold_area"], label=lab)
             axs[2].plot(b["time"], b["z"] - b["z"][0], label=lab)
         _finish(fig, axs, ["heel [deg]", "water in the hold / the hold", "z_G - z_G0 [m]"],
                 ["Fig. 11", "Fig. 13", "Fig. 12b"], f"{v}, case {c}", out / f"convergence_case{c}_{v}.png", legend=8)
