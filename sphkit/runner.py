@@ -53,14 +53,19 @@ def measured_rate(dirs) -> tuple[float, int] | None:
     return (float(np.median(rates)), len(rates)) if rates else None
 
 
-def time_note(particle_steps: float, dirs=(), nominal: tuple[float, str] | None = None) -> str:
+#: which runs a measured rate comes from, where they are the same method's at the same resolution
+SAME_RUNS = "of this variant here or in its records"
+
+
+def time_note(particle_steps: float, dirs=(), nominal: tuple[float, str] | None = None,
+              scope: str = SAME_RUNS) -> str:
     """'~N min at R M particle-steps/s (where R comes from)': the rate measured by the runs of the same method in
-    ``dirs`` (:func:`measured_rate`) where there are any, else ``nominal`` (a rate and where it was measured), else
-    :data:`REFERENCE_RATE` (the paper's scheme on the reference machine; other schemes run up to 3 times
-    slower, docs/performance.md)."""
+    ``dirs`` (:func:`measured_rate`; ``scope`` says which runs they are) where there are any, else ``nominal`` (a
+    rate and where it was measured), else :data:`REFERENCE_RATE` (the paper's scheme on the reference machine;
+    other schemes run up to 3 times slower, docs/performance.md)."""
     got = measured_rate(dirs)
     if got:
-        rate, where = got[0], f"the median of {got[1]} run(s) of this variant here or in its records"
+        rate, where = got[0], f"the median of {got[1]} run(s) {scope}"
     elif nominal:
         rate, where = nominal[0], f"{nominal[1]}; no run of this variant here"
     else:

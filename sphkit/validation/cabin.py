@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import needs_run, summary_short_of, time_note
+from ..runner import SAME_RUNS, measured_rate, needs_run, summary_short_of, time_note
 
 B_OPEN = 4.0  #: b, the broadside opening's height [m]
 BREADTH = 16.0  #: B [m]
@@ -82,16 +82,48 @@ def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
 
 
 def _rate_dirs(out, variant, dx, case, records=None):
-    """The runs whose rate stands for this one's: the same variant, dx and scene (one phase or two), each the run's
-    folder in ``out`` where it has a summary, else its record in ``records`` (:func:`record_path`) if any."""
-    scene, got = CASES[case][0], []
-    for c in CASES:
-        if CASES[c][0] != scene:
-            continue
-        d = run_dir(out, variant, dx, c)
-        rec = record_path(records, variant, dx, c) if records is not None else None
-        got.append(rec if rec is not None and not (d / "summary.json").exists() and rec.exists() else d)
-    return got
+    """The runs whose rate stands for this one's and which they are: the same variant, dx and scene (one phase or
+    two), each the run's folder in ``out`` where it has a summary, else its record in ``records``
+    (:func:`record_path`) if any. Where none of them has a rate, those of the same variant and scene at the other
+    dx there are (the rate per particle-step changes little with dx, docs/performance.md)."""
+    def at(level):
+        got = []
+        for c in CASES:
+            if CASES[c][0] != CASES[case][0]:
+                continue
+            d = run_dir(out, variant, level, c)
+            rec = record_path(records, variant, level, c) if records is not None else None
+            got.append(rec if rec is not None and not (d / "summary.json").exists() and rec.exists() else d)
+        return got
+
+    same = at(dx)
+    if measured_rate(same) is not None:
+        return same, SAME_RUNS
+    found = {float(p.name[2:]) for p in (Path(out) / variant).glob("dx*") if _is_number(p.name[2:])}
+    if records is not None:
+        found |= {float(p.name.split("_dx", 1)[1].split("_case", 1)[0])
+                  for p in Path(records).glob(f"{variant}_dx*_case*.json")
+                  if _is_number(p.name.split("_dx", 1)[1].split("_case", 1)[0])}
+    levels = [lv for lv in sorted(found - {float(dx)}) if measured_rate(at(lv)) is not None]
+    if not levels:
+        return same, SAME_RUNS
+    return ([d for lv in levels for d in at(lv)],
+            f"of this variant and scene at dx = {', '.join(f'{lv:g}' for lv in levels)} m here or in its records "
+            f"(none at this dx)")
+
+
+def _rated(out, variant, dx, case, records):
+    """:func:`time_note`'s runs, nominal rate and scope for one run."""
+    dirs, scope = _rate_dirs(out, variant, dx, case, records)
+    return dirs, NOMINAL_RATES.get(variant), scope
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=None):
@@ -522,7 +554,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     else:
                         state = "; continues from its checkpoint" if (d / "checkpoint.npz").exists() else ""
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, _rate_dirs(out, v, dx, c, records), NOMINAL_RATES.get(v))})"
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, *_rated(out, v, dx, c, records))})"
                           f"{state}")
     if dry_run:
         return None
@@ -545,8 +577,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 if missing:
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
-                                        "not_run": skip_note(cost[key], max_cost, _rate_dirs(out, v, dx, c, records),
-                                                                       NOMINAL_RATES.get(v))})
+                                        "not_run": skip_note(cost[key], max_cost, *_rated(out, v, dx, c, records))})
                         if not (d / "bodies.csv").exists():
                             continue
                     else:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runner import REFERENCE_RATE, Observer, raise_if_signalled, time_note
+from ..runner import REFERENCE_RATE, SAME_RUNS, Observer, raise_if_signalled, time_note
 
 H_W = 0.6
 G = 9.81
@@ -348,8 +348,9 @@ def _rate_dirs(out: Path, variant):
     return sorted(out.glob(f"res*/{variant}"))
 
 
-def skip_note(cost, max_cost, rate_dirs=(), nominal=None):
-    return f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run (est. {time_note(cost, rate_dirs, nominal)})"
+def skip_note(cost, max_cost, rate_dirs=(), nominal=None, scope=SAME_RUNS):
+    return (f"{cost:.3g} particle-steps > --max-cost {max_cost:.3g}: not run "
+            f"(est. {time_note(cost, rate_dirs, nominal, scope)})")
 
 
 def sweep_specs(todo, tstar_end, overrides=None):

@@ -68,6 +68,30 @@ def test_the_cost_line_takes_the_rate_of_a_record_where_its_folder_is_gone(capsy
     assert "0.70 M particle-steps/s, the median of 2 run(s)" in capsys.readouterr().out
 
 
+def test_a_dx_with_no_run_of_its_scene_is_priced_by_the_other_dx(capsys, tmp_path):
+    """No two-phase run at dx = 0.2 m: a two-phase record at dx = 0.4 m and a folder's summary at 0.8 m price it,
+    and the line says at which dx; a one-phase run at 0.4 m does not, and a rate at the same dx wins."""
+    recs = tmp_path / "records"
+    recs.mkdir()
+    for dx, c, rate in ((0.4, "3", 4.0e5), (0.4, "1", 9.0e5)):
+        cabin.record_path(recs, "riemann", dx, c).write_text(json.dumps(
+            {"format": cabin.RECORD_FORMAT, "summary": {"particle_steps_per_s": rate}}))
+    d = cabin.run_dir(tmp_path / "runs", "riemann", 0.8, "5")
+    d.mkdir(parents=True)
+    (d / "summary.json").write_text(json.dumps({"particle_steps_per_s": 6.0e5}))
+    cabin.validate([0.2], ["1", "4"], ["riemann"], dry_run=True, out=tmp_path / "runs", records=recs)
+    one, four = capsys.readouterr().out.splitlines()
+    assert "0.50 M particle-steps/s, the median of 2 run(s) of this variant and scene at dx = 0.4, 0.8 m" in four
+    assert "(none at this dx)" in four
+    assert "0.90 M particle-steps/s, the median of 1 run(s) of this variant and scene at dx = 0.4 m" in one
+    d = cabin.run_dir(tmp_path / "runs", "riemann", 0.2, "6")
+    d.mkdir(parents=True)
+    (d / "summary.json").write_text(json.dumps({"particle_steps_per_s": 7.0e5}))
+    cabin.validate([0.2], ["4"], ["riemann"], dry_run=True, out=tmp_path / "runs", records=recs)
+    assert "0.70 M particle-steps/s, the median of 1 run(s) of this variant here or in its records" in \
+        capsys.readouterr().out
+
+
 def test_unknown_case_and_variant_are_refused():
     with pytest.raises(ValueError, match="case '8'"):
         cabin.scene_for("8", "riemann", 0.4, 1.0, "unused")
