@@ -82,10 +82,11 @@ def run_dir(out, variant, dx, case, width=None, air_top=None) -> Path:
 
 
 def _rate_dirs(out, variant, dx, case, records=None):
-    """The runs whose rate stands for this one's and which they are: the same variant, dx and scene (one phase or
-    two), each the run's folder in ``out`` where it has a summary, else its record in ``records``
-    (:func:`record_path`) if any. Where none of them has a rate, those of the same variant and scene at the other
-    dx there are (the rate per particle-step changes little with dx, docs/performance.md)."""
+    """:func:`time_note`'s arguments for one run: the runs whose rate stands for its, the variant's nominal rate, and
+    which runs they are. They are the same variant, dx and scene (one phase or two), each the run's folder in ``out``
+    where it has a summary, else its record in ``records`` (:func:`record_path`) if any; where none of them has a
+    rate, those of the same variant and scene at the other dx there are (the rate per particle-step changes little
+    with dx, docs/performance.md)."""
     def at(level):
         got = []
         for c in CASES:
@@ -96,34 +97,26 @@ def _rate_dirs(out, variant, dx, case, records=None):
             got.append(rec if rec is not None and not (d / "summary.json").exists() and rec.exists() else d)
         return got
 
-    same = at(dx)
+    nominal, same = NOMINAL_RATES.get(variant), at(dx)
     if measured_rate(same) is not None:
-        return same, SAME_RUNS
-    found = {float(p.name[2:]) for p in (Path(out) / variant).glob("dx*") if _is_number(p.name[2:])}
-    if records is not None:
-        found |= {float(p.name.split("_dx", 1)[1].split("_case", 1)[0])
-                  for p in Path(records).glob(f"{variant}_dx*_case*.json")
-                  if _is_number(p.name.split("_dx", 1)[1].split("_case", 1)[0])}
-    levels = [lv for lv in sorted(found - {float(dx)}) if measured_rate(at(lv)) is not None]
+        return same, nominal, SAME_RUNS
+    names = [p.name[2:] for p in (Path(out) / variant).glob("dx*")]
+    if records is not None:  # record_path's names: {variant}_dx{dx}_case{case}.json
+        names += [p.name[len(variant) + 3:].rsplit("_case", 1)[0] for p in Path(records).glob(f"{variant}_dx*_case*.json")]
+    levels = [lv for lv in sorted({x for x in map(_number, names) if x is not None} - {float(dx)})
+              if measured_rate(at(lv)) is not None]
     if not levels:
-        return same, SAME_RUNS
-    return ([d for lv in levels for d in at(lv)],
+        return same, nominal, SAME_RUNS
+    return ([d for lv in levels for d in at(lv)], nominal,
             f"of this variant and scene at dx = {', '.join(f'{lv:g}' for lv in levels)} m here or in its records "
             f"(none at this dx)")
 
 
-def _rated(out, variant, dx, case, records):
-    """:func:`time_note`'s runs, nominal rate and scope for one run."""
-    dirs, scope = _rate_dirs(out, variant, dx, case, records)
-    return dirs, NOMINAL_RATES.get(variant), scope
-
-
-def _is_number(text):
+def _number(text):
     try:
-        float(text)
+        return float(text)
     except ValueError:
-        return False
-    return True
+        return None
 
 
 def scene_for(case, variant, dx, end, out, width=None, air_top=None, overrides=None):
@@ -554,7 +547,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                     else:
                         state = "; continues from its checkpoint" if (d / "checkpoint.npz").exists() else ""
                     print(f"plan: case {c} ({CASES[c][2]}){where}, {v}, dx = {dx:g} m: {n} particles x {steps} steps = "
-                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, *_rated(out, v, dx, c, records))})"
+                          f"{n * steps:.3g} particle-steps ({time_note(n * steps, *_rate_dirs(out, v, dx, c, records))})"
                           f"{state}")
     if dry_run:
         return None
@@ -577,7 +570,7 @@ def validate(dxs, cases, variants, end=15.0, out="out/validate-cabin", progress=
                 if missing:
                     if max_cost and cost[key] > max_cost:
                         skipped.append({"case": c, "variant": v, "dx": dx, "width": width, "air_top": air_top,
-                                        "not_run": skip_note(cost[key], max_cost, *_rated(out, v, dx, c, records))})
+                                        "not_run": skip_note(cost[key], max_cost, *_rate_dirs(out, v, dx, c, records))})
                         if not (d / "bodies.csv").exists():
                             continue
                     else:
