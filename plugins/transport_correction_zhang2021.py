@@ -68,9 +68,9 @@ class TransportCorrectionZhang2021(Term):
         every = int(self.every)
         surface = float(self.free_surface)
         sums = PassSpec("transport-sums", "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY), order=60.0,
-                        symmetric=True, when="step", every=every, timer="filter")
+                        symmetric=True, when="step", every=every, timer="transport")
         shift = PassSpec("transport-shift", "particle", targets=(FLUID,), order=61.0, when="step", every=every,
-                         timer="filter")
+                         timer="transport")
 
         @jit
         def pair(i, j, rx, rz, r, r2, gwx, gwz, d):

@@ -779,7 +779,8 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
     import matplotlib.pyplot as plt
     import meshio
 
-    fig, axs = plt.subplots(len(cases), len(times), figsize=(4.2 * len(times), 4.2 * len(cases)), squeeze=False)
+    fig, axs = plt.subplots(len(cases), len(times), figsize=(3.4 * len(times) + 1.6, 3.7 * len(cases) + 0.4),
+                            squeeze=False, layout="constrained")  # the colour bars beside the panels, no margin
     sc = sa = None
     for row, c in enumerate(cases):
         d = run_dir(out, variant, dx, c)
@@ -789,7 +790,7 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
             ax.set_title(f"case {c}, t = {when:g} s")
             ax.set_aspect("equal")
             ax.set_xlim(CENTRE_X - 14, CENTRE_X + 12)
-            ax.set_ylim(-16, 8)
+            ax.set_ylim(-21, 8)  # down to the sea bed (z = -20 m)
             if not snaps or snaps[-1][0] < when - 0.3:
                 continue
             t, f = min(snaps, key=lambda s: abs(s[0] - when))
@@ -806,10 +807,10 @@ def _snapshots(out: Path, variant, dx, cases, times, filename):
                                 vmax=12, rasterized=True)
             ax.scatter(pts[kind == 2, 0], pts[kind == 2, 1], c="m", s=0.4 * (dx / 0.1), rasterized=True)
     if sc is not None:
-        fig.colorbar(sc, ax=axs, shrink=0.8, label="water |v| [m/s]")
+        fig.colorbar(sc, ax=axs, shrink=0.9, aspect=30, label="water |v| [m/s]")
     if sa is not None:
-        fig.colorbar(sa, ax=axs, shrink=0.8, label="air |v| [m/s]")
-    fig.savefig(out / filename, dpi=110)
+        fig.colorbar(sa, ax=axs, shrink=0.9, aspect=30, label="air |v| [m/s]", ticks=range(0, 13, 2))
+    fig.savefig(out / filename, dpi=90)
     plt.close(fig)
 
 

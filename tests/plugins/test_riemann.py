@@ -141,6 +141,17 @@ def test_transport_correction_leaves_a_free_surface_alone():
     assert free[top, 1].mean() > 0.01 * s.dx
 
 
+def test_transport_correction_reports_under_its_own_timer():
+    """Its two passes are charged to the timer ``transport``, not to the density filter's, which stays at zero
+    in a scheme without a filter."""
+    s = _tank(c_air=10 * np.sqrt(9.81 * 0.5), dx=0.05)
+    assert {s.pipeline[n].spec.timer for n in ("transport-sums", "transport-shift")} == {"transport"}
+    for _ in range(3):
+        s.step()
+    assert s.timers["transport"] > 0.0
+    assert s.timers.get("filter", 0.0) == 0.0
+
+
 def _tank(c_air, dx=0.025, H=0.5, W=1.0):
     c0 = 10 * np.sqrt(9.81 * H)
     phases = {"water": {"eos": {"name": "linear", "rho0": 1000.0, "sound_speed": c0}},
