@@ -100,11 +100,10 @@ def _rate_dirs(out, variant, dx, case, records=None):
     nominal, same = NOMINAL_RATES.get(variant), at(dx)
     if measured_rate(same) is not None:
         return same, nominal, SAME_RUNS
-    names = [p.name[2:] for p in (Path(out) / variant).glob("dx*")]
-    if records is not None:  # record_path's names: {variant}_dx{dx}_case{case}.json
-        names += [p.name[len(variant) + 3:].rsplit("_case", 1)[0] for p in Path(records).glob(f"{variant}_dx*_case*.json")]
-    levels = [lv for lv in sorted({x for x in map(_number, names) if x is not None} - {float(dx)})
-              if measured_rate(at(lv)) is not None]
+    found = {_number(p.name[2:]) for p in (Path(out) / variant).glob("dx*")}
+    if records is not None:
+        found |= {record_dx(p, variant) for p in Path(records).glob(f"{variant}_dx*_case*.json")}
+    levels = [lv for lv in sorted(found - {None, float(dx)}) if measured_rate(at(lv)) is not None]
     if not levels:
         return same, nominal, SAME_RUNS
     return ([d for lv in levels for d in at(lv)], nominal,
@@ -266,6 +265,11 @@ _RECORD_SUMMARY = ("ok", "error", "end_time", "time", "particles", "steps", "dt"
 
 def record_path(folder, variant, dx, case) -> Path:
     return Path(folder) / f"{variant}_dx{dx:g}_case{case}.json"
+
+
+def record_dx(path, variant):
+    """The dx in the name :func:`record_path` gave a record of ``variant``, or None where it is not a number."""
+    return _number(Path(path).name[len(variant) + 3:].rsplit("_case", 1)[0])
 
 
 def _thin(t, every):
