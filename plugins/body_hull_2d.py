@@ -21,7 +21,9 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .body_rigid_2d import RigidMotion2D, _distance_to_outline, _polygon_inside, in_rectangles, outline_lattice
+from sphkit.meshes import distance_to_outline
+
+from .body_rigid_2d import RigidMotion2D, _polygon_inside, in_rectangles, outline_lattice
 
 Vec2 = tuple[float, float]
 
@@ -174,7 +176,7 @@ class HullSection2D(RigidMotion2D):
         """Inside the hold and at least dx/2 from its faces (a fluid lattice that does not line up with the hull's
         keeps at least dx/2 from the plating)."""
         hold = self.hold(dx)
-        return _polygon_inside(pts, hold) & (_distance_to_outline(pts, hold) >= 0.5 * dx * (1 - 1e-6))
+        return _polygon_inside(pts, hold) & (distance_to_outline(pts, hold) >= 0.5 * dx * (1 - 1e-6))
 
     def make_particles(self, dx, layers):
         pts = outline_lattice(self.outline(), dx)
@@ -184,7 +186,7 @@ class HullSection2D(RigidMotion2D):
     def contains(self, pts, dx=0.0):
         """The plating and what lies within dx/2 outside it, the hold's dx/2 next to it, the openings excepted."""
         poly = self.outline()
-        outer = _polygon_inside(pts, poly) | (_distance_to_outline(pts, poly) < 0.5 * dx * (1 - 1e-6))
+        outer = _polygon_inside(pts, poly) | (distance_to_outline(pts, poly) < 0.5 * dx * (1 - 1e-6))
         return outer & ~self._in_hold(pts, dx) & ~self._cut(pts, dx)
 
     def interior(self, pts, dx=0.0):

@@ -18,6 +18,7 @@ from pydantic import Field, PrivateAttr, model_validator
 from sphkit.fields import Field as StateField
 from sphkit.interfaces import Body
 from sphkit.jit import jit
+from sphkit.meshes import distance_to_outline
 
 from .pair_terms import reaction_contribution
 
@@ -45,7 +46,7 @@ def shell_particles(poly, dx, layers):
     """The points of :func:`outline_lattice` less than ``layers`` dx from the outline: a shell ``layers``
     particles thick."""
     pts = outline_lattice(poly, dx)
-    return pts[_distance_to_outline(pts, poly) < layers * dx]
+    return pts[distance_to_outline(pts, poly) < layers * dx]
 
 
 def in_rectangles(pts, rects):
@@ -56,13 +57,6 @@ def in_rectangles(pts, rects):
     return cut
 
 
-def _distance_to_outline(pts, poly):
-    d = np.full(len(pts), np.inf)
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-        ab = b - a
-        t = np.clip(((pts - a) @ ab) / (ab @ ab), 0.0, 1.0)
-        d = np.minimum(d, np.hypot(*(pts - (a + t[:, None] * ab)).T))
-    return d
 
 
 class RigidMotion2D(Body):

@@ -177,13 +177,9 @@ class RigidBody3D(Body):
             return np.min(h - np.abs(pts - np.asarray(self.center, float)), axis=1)
         if self.shape == "sphere":
             return self.radius - np.linalg.norm(pts - np.asarray(self.center, float), axis=1)
-        import pyvista as pv
+        from sphkit.meshes import distance_to_surface
 
-        from sphkit.meshes import read_closed_mesh
-
-        surf = read_closed_mesh(self.mesh)
-        _, closest = surf.find_closest_cell(pv.PolyData(pts), return_closest_point=True)
-        return np.linalg.norm(pts - closest, axis=1)
+        return distance_to_surface(pts, self.mesh)
 
     def _bounds(self):
         if self.shape == "box":

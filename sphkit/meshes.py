@@ -57,6 +57,29 @@ def read_closed_mesh(path):
     return _read(str(p.resolve()), p.stat().st_mtime)
 
 
+def distance_to_outline(pts, poly) -> np.ndarray:
+    """The distance of each of ``pts`` (n, 2) to the closed polygon ``poly`` (m, 2): to its nearest edge."""
+    pts, poly = np.asarray(pts, float), np.asarray(poly, float)
+    d = np.full(len(pts), np.inf)
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        ab = b - a
+        t = np.clip(((pts - a) @ ab) / (ab @ ab), 0.0, 1.0)
+        d = np.minimum(d, np.hypot(*(pts - (a + t[:, None] * ab)).T))
+    return d
+
+
+def distance_to_surface(points, path, section: float = 0.0) -> np.ndarray:
+    """The distance of each of ``points`` to the closed surface in ``path``: in 3D to its closest point (VTK's
+    cell locator); for (n, 2) points as (x, z), to the outline of its section by y = ``section``."""
+    pts = np.asarray(points, float)
+    if len(pts) == 0:
+        return np.zeros(0)
+    if pts.shape[1] == 2:
+        return distance_to_outline(pts, section_polygon(path, section))
+    _, closest = read_closed_mesh(path).find_closest_cell(pts, return_closest_point=True)
+    return np.linalg.norm(pts - closest, axis=1)
+
+
 def inside_mesh(points, path, section: float = 0.0) -> np.ndarray:
     """Which of ``points`` lie inside the closed surface in ``path``: points (n, 3) as (x, y, z), or (n, 2) as
     (x, z) on the plane y = ``section``."""

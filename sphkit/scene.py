@@ -213,6 +213,60 @@ class Block(_Model):
         return self
 
 
+class Obstacle(_Model):
+    """A solid inside the domain made of wall particles: a box (min, max), or the inside of a closed triangle mesh
+    (in 2D its section by the plane y = ``section``). The lattice points inside it and less than
+    scheme.boundary.layers dx from its surface are wall particles; its core holds none, and no fluid is made
+    inside."""
+
+    shape: Literal["box", "mesh"] = Field("box", description="a box (min, max) or the inside of the closed surface "
+                                                             "in `mesh`")
+    min: Vec | None = Field(None, description="lower corner (x, z) in 2D, (x, y, z) in 3D [m] (a mesh: its bounding "
+                                              "box's when not given)")
+    max: Vec | None = Field(None, description="upper corner, as many coordinates as min [m]")
+    mesh: str | None = Field(None, description="shape = 'mesh': a closed triangle surface (STL, OBJ, PLY, VTP, VTK) "
+                                               "[m]; in 2D its section by the plane y = `section`")
+    section: float = Field(0.0, description="shape = 'mesh' in 2D: the y [m] of the plane that cuts the mesh")
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if (self.mesh is not None) != (self.shape == "mesh"):
+            raise ValueError("mesh: given exactly when shape = 'mesh' (the file of a closed surface)")
+        if self.shape == "mesh" and self.min is None and self.max is None:
+            self.mesh_bounds(2)
+        if self.min is None or self.max is None:
+            raise ValueError("an obstacle needs min and max (a box's corners; a mesh's default to its bounds)")
+        Box(min=self.min, max=self.max)
+        return self
+
+    def mesh_bounds(self, dim: int):
+        from .meshes import bounds
+
+        lo, hi = bounds(self.mesh, dim, self.section)
+        self.min, self.max = tuple(map(float, lo)), tuple(map(float, hi))
+
+    @property
+    def dim(self) -> int:
+        return len(self.min)
+
+    def contains(self, pts):
+        inside = Box(min=self.min, max=self.max).contains(pts)
+        if self.shape == "mesh" and inside.any():
+            from .meshes import inside_mesh
+
+            inside[inside] = inside_mesh(pts[inside], self.mesh, self.section)
+        return inside
+
+    def depth(self, pts):
+        """How far inside each point lies: to the nearest face of the box, or to the mesh's surface."""
+        if self.shape == "mesh":
+            from .meshes import distance_to_surface
+
+            return distance_to_surface(pts, self.mesh, self.section)
+        lo, hi = np.asarray(self.min, float), np.asarray(self.max, float)
+        return np.minimum(pts - lo, hi - pts).min(axis=1)
+
+
 class Walls(_Model):
     """The tank's walls: which sides of the domain are closed."""
 
@@ -221,10 +275,11 @@ class Walls(_Model):
         description="closed sides, each with scheme.boundary.layers rows of wall particles: left/right (x), "
                     "bottom/top (z) and, in 3D, front/back (y)")
     phase: str | None = Field(None, description="phase whose EOS gives the wall density (default: the densest)")
-    obstacles: list[Box] = Field(default_factory=list,
-                                 description="boxes of wall particles inside the domain (a block on the floor: its "
-                                             "min z the floor's): the lattice points inside, scheme.boundary.layers "
-                                             "rows deep from each face, are wall particles; no fluid inside")
+    obstacles: list[Obstacle] = Field(default_factory=list,
+                                      description="solids of wall particles inside the domain, boxes or closed "
+                                                  "meshes (a block on the floor: its min z the floor's): the lattice "
+                                                  "points inside, scheme.boundary.layers rows deep from its surface, "
+                                                  "are wall particles; no fluid inside")
 
 
 class Probe(_Model):
@@ -429,21 +484,28 @@ class Scene(_Model):
     @model_validator(mode="before")
     @classmethod
     def _mesh_blocks_in_3d(cls, data):
-        """A mesh block of a 3D scene without min/max takes its surface's bounding box (a 2D one, its section's)."""
+        """A mesh block or obstacle of a 3D scene without min/max takes its surface's bounding box (a 2D one, its
+        section's)."""
         if not isinstance(data, dict) or not isinstance(data.get("domain"), dict):
             return data
-        if len(data["domain"].get("min") or ()) != 3 or not isinstance(data.get("blocks"), list):
+        if len(data["domain"].get("min") or ()) != 3:
             return data
-        blocks = []
-        for b in data["blocks"]:
+
+        def bounded(b):
             if (isinstance(b, dict) and b.get("shape") == "mesh" and b.get("mesh") and b.get("min") is None
                     and b.get("max") is None):
                 from .meshes import bounds
 
                 lo, hi = bounds(b["mesh"], 3)
                 b = {**b, "min": tuple(map(float, lo)), "max": tuple(map(float, hi))}
-            blocks.append(b)
-        return {**data, "blocks": blocks}
+            return b
+
+        if isinstance(data.get("blocks"), list):
+            data = {**data, "blocks": [bounded(b) for b in data["blocks"]]}
+        walls = data.get("walls")
+        if isinstance(walls, dict) and isinstance(walls.get("obstacles"), list):
+            data["walls"] = {**walls, "obstacles": [bounded(o) for o in walls["obstacles"]]}
+        return data
 
     @model_validator(mode="after")
     def _dimension(self):
@@ -721,10 +783,8 @@ class Scene(_Model):
         m = np.zeros(len(pts), bool)
         for ob in self.walls.obstacles:
             inside = ob.contains(pts)
-            if shell is not None:
-                lo, hi = np.asarray(ob.min, float), np.asarray(ob.max, float)
-                depth = np.minimum(pts - lo, hi - pts).min(axis=1)  # to the nearest face
-                inside &= depth < shell
+            if shell is not None and inside.any():
+                inside[inside] = ob.depth(pts[inside]) < shell
             m |= inside
         return m
 

@@ -162,3 +162,21 @@ def test_the_compiled_angular_rates_equal_the_numpy_reference():
         want = angular_rates(q, L, inv, T)
         for got, w in zip((om, al, qd), want):
             np.testing.assert_allclose(got, w, rtol=1e-12, atol=1e-14)
+
+
+def test_a_body_from_a_sphere_mesh_is_the_sphere_body(tmp_path):
+    """rigid-3d of shape 'mesh' (a closed sphere surface) makes the shell the analytic sphere makes, except the
+    lattice points within the facets' distance of the surface."""
+    pv = pytest.importorskip("pyvista")
+    c, r, dx = (0.2, 0.2, 0.2), 0.1, 0.02
+    pv.Sphere(radius=r, center=c, theta_resolution=120, phi_resolution=120).save(str(tmp_path / "ball.stl"))
+    a = RigidBody3D(shape="mesh", mesh=str(tmp_path / "ball.stl"), mass=1.0)
+    b = RigidBody3D(shape="sphere", center=c, radius=r, mass=1.0)
+    pa, pb = a.make_particles(dx, 3), b.make_particles(dx, 3)
+    key = lambda p: set(map(tuple, np.round(p / dx - 0.5).astype(int)))
+    ka, kb = key(pa), key(pb)
+    assert len(kb) > 500
+    odd = np.array(sorted(ka ^ kb), float) * dx + 0.5 * dx
+    d = np.linalg.norm(odd - np.asarray(c), axis=1) if len(odd) else np.zeros(0)
+    assert np.all((np.abs(d - r) < 3e-4) | (np.abs(d - (r - 3 * dx)) < 3e-4))  # on the surface or the shell's depth
+    assert len(odd) < 0.05 * len(kb)

@@ -145,3 +145,65 @@ def test_a_fixed_obstacle_from_a_mesh_takes_its_place_in_the_fluid(tmp_path):
     assert len(body) > 100
     assert not inside_polygon(water, HULL).any()
     assert inside_polygon(body, HULL).all()
+
+
+def _scene_with(obstacle, dim, dx):
+    if dim == 3:
+        domain, walls = {"min": [0.0, 0.0, 0.0], "max": [0.6, 0.6, 0.6]}, ["left", "right", "front", "back", "bottom"]
+    else:
+        domain, walls = {"min": [-0.2, 0.0], "max": [0.8, 0.6]}, ["left", "right", "bottom"]
+    return Scene.model_validate(dict(
+        dx=dx, end_time=0.1, domain=domain,
+        phases={"water": {"eos": {"name": "tait", "rho0": 1000.0, "sound_speed": 20.0}}},
+        blocks=[{"phase": "water", "min": domain["min"], "max": domain["max"][:-1] + [0.5]}],
+        walls={"sides": walls, "obstacles": [obstacle]}, scheme={"filter": "none"}))
+
+
+def test_an_obstacle_from_a_sphere_mesh_is_a_shell_of_wall_particles_layers_deep(tmp_path):
+    """A closed sphere surface as a 3D obstacle: its wall particles are the lattice points inside it less than
+    layers dx from its surface (within the facets' 1e-4 m), no water is made inside, its core is empty."""
+    from sphkit.particles import FLUID, WALL
+
+    r, c, dx, layers = 0.15, np.array([0.3, 0.3, 0.25]), 0.025, 3
+    pv.Sphere(radius=r, center=tuple(c), theta_resolution=120, phi_resolution=120).save(str(tmp_path / "s.stl"))
+    scene = _scene_with({"shape": "mesh", "mesh": str(tmp_path / "s.stl")}, 3, dx)
+    ob = scene.walls.obstacles[0]
+    np.testing.assert_allclose(ob.min, c - r, atol=1e-3)  # the bounding box when min/max are not given
+    p, _ = scene.make_particles(layers, scene.make_eos())
+    dist = np.linalg.norm(p.pos - c, axis=1)
+    near = p.kind == WALL
+    near &= np.all((p.pos > 0) & (p.pos < 0.6), axis=1)  # not the tank's own walls
+    shell = dist[near]
+    assert len(shell) > 500
+    assert shell.max() < r + 1e-9 and shell.min() > r - layers * dx - 2e-4
+    assert not np.any((dist < r - 2e-4) & (p.kind == FLUID))
+    # every lattice point inside the shell's depth is a wall particle (the lattice: (k + 1/2) dx)
+    g = (np.arange(24) + 0.5) * dx
+    pts = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    dp = np.linalg.norm(pts - c, axis=1)
+    want = (dp < r - 2e-4) & (dp > r - layers * dx + 2e-4)
+    assert want.sum() <= near.sum() <= ((dp < r + 2e-4) & (dp > r - layers * dx - 2e-4)).sum()
+
+
+def test_an_obstacle_from_a_hull_mesh_in_2d_is_its_section_with_its_layers(tmp_path):
+    """The extruded hull as a 2D obstacle (its section y = 0.5): the wall particles are the lattice points of the
+    outline less than layers dx from its edges, as the same polygon gives; an open surface is refused by name."""
+    from sphkit.meshes import distance_to_outline
+    from sphkit.particles import WALL
+
+    path = _hull_mesh(tmp_path / "hull.obj")
+    dx, layers = 0.02, 3
+    scene = _scene_with({"shape": "mesh", "mesh": str(path), "section": 0.5}, 2, dx)
+    p, _ = scene.make_particles(layers, scene.make_eos())
+    inner = (p.kind == WALL) & (p.pos[:, 0] > -0.2) & (p.pos[:, 0] < 0.8) & (p.pos[:, 1] > 0)
+    pts = scene.lattice(scene.domain.min, scene.domain.max)
+    want = inside_polygon(pts, HULL) & (distance_to_outline(pts, np.asarray(HULL)) < layers * dx)
+    assert want.sum() > 100
+    np.testing.assert_array_equal(np.sort(p.pos[inner], axis=0), np.sort(pts[want], axis=0))
+    open_box = pv.Box(bounds=(0.1, 0.3, 0, 1, 0.1, 0.3)).triangulate()
+    open_box = open_box.extract_cells(range(open_box.n_cells - 2)).extract_surface(algorithm="dataset_surface")
+    open_box.save(str(tmp_path / "open.stl"))
+    with pytest.raises(ValueError, match=r"open.stl is not closed"):
+        _scene_with({"shape": "mesh", "mesh": str(tmp_path / "open.stl"), "section": 0.5}, 2, dx)
+    with pytest.raises(ValueError, match=r"mesh: given exactly when shape = 'mesh'"):
+        _scene_with({"min": [0.1, 0.1], "max": [0.3, 0.3], "mesh": str(path)}, 2, dx)
