@@ -74,7 +74,7 @@ def main(vtu, res=40, variant="multi", overrides=None):
         if sort:
             s.sort()
         if shuffle:
-            s.grid.bin(p.pos)
+            s.grid.bin(p.pos, p.kind)
             order = s.grid.order.copy()
             rng = np.random.default_rng(1)
             for c in range(len(s.grid.start) - 1):

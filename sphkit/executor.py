@@ -29,6 +29,7 @@ import numpy as np
 from numba import prange
 
 from .jit import jit, pjit
+from .neighbors import NKINDS
 from .particles import BODY, FLUID, WALL
 from .vec import vaccumulate_from, vadd, vcomponents, vneg, vzero
 
@@ -126,6 +127,13 @@ def make_interaction(pair, finalize, targets: int, sources: int, include_self: b
                 for cz in range(max(cz0 - g.reach, 0), min(cz0 + g.reach + 1, g.ncz)):
                     for cy in range(y_lo, y_hi):
                         row = (cz * ncy + cy) * g.ncx
+                        if not any_source:  # a row with no source particle is not scanned (a dry wall's rows)
+                            held = 0
+                            for kk in range(NKINDS):
+                                if (smask >> kk) & 1:
+                                    held += g.kstart[row + hi_x + 1, kk] - g.kstart[row + lo_x, kk]
+                            if held == 0:
+                                continue
                         for k in range(g.start[row + lo_x], g.start[row + hi_x + 1]):
                             j = g.order[k]
                             if not any_source and not ((smask >> d.kind[j]) & 1):
@@ -240,6 +248,10 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
                                     sa = any_source or ((smask >> d.kind[a]) & 1)
                                     if not (ta or sa):
                                         continue
+                                    # the kinds a partner of a must have to count (a wall that is a source only
+                                    # needs targets): a row holding none of them is not scanned (a dry wall's rows)
+                                    need = (smask if ta else 0) | (tmask if sa else 0)
+                                    sparse = need != _ALL_KINDS
                                     xa = d.pos[a, 0]
                                     ya = d.pos[a, 1] if three else 0.0
                                     za = d.pos[a, last]
@@ -256,6 +268,13 @@ def make_symmetric_interaction(pair, pair_both, finalize, targets: int, sources:
                                         y_hi = min(cy + reach, ncy - 1) if three else cy
                                         for rowy in range(y_lo, y_hi + 1):
                                             row = (rowz * ncy + rowy) * ncx
+                                            if sparse:
+                                                held = 0
+                                                for kk in range(NKINDS):
+                                                    if (need >> kk) & 1:
+                                                        held += g.kstart[row + hi_x + 1, kk] - g.kstart[row + lo_x, kk]
+                                                if held == 0:
+                                                    continue
                                             k0 = ka + 1 if (dz == 0 and rowy == cy) else g.start[row + lo_x]
                                             for kb in range(k0, g.start[row + hi_x + 1]):
                                                 b2 = g.order[kb]

@@ -17,7 +17,9 @@ import numpy as np
 from .jit import jit
 
 GridData = namedtuple("GridData", ["start", "order", "cell", "x0", "z0", "inv", "ncx", "ncz", "r2max", "reach", "y0",
-                                   "ncy"])
+                                   "ncy", "kstart"])
+#: the particle kinds a grid counts per cell (FLUID, WALL, BODY: sphkit.particles)
+NKINDS = 3
 
 _k = {}
 
@@ -28,11 +30,13 @@ def _bin_kernel(dim: int):
     last = dim - 1  # the vertical axis: z
 
     @jit
-    def bin_particles(pos, x0, y0, z0, inv, ncx, ncy, ncz, cell, start, order, cursor):
+    def bin_particles(pos, kind, x0, y0, z0, inv, ncx, ncy, ncz, cell, start, order, cursor, kstart):
         n = pos.shape[0]
         nc = ncx * ncy * ncz
         for c in range(nc + 1):
             start[c] = 0
+            for k in range(kstart.shape[1]):
+                kstart[c, k] = 0
         for i in range(n):
             cx = int(np.floor((pos[i, 0] - x0) * inv))
             cz = int(np.floor((pos[i, last] - z0) * inv))
@@ -45,8 +49,15 @@ def _bin_kernel(dim: int):
                 c = cz * ncx + cx
             cell[i] = c
             start[c + 1] += 1
+            if kind[i] < 0:  # kind not given: the particle counts as every kind (no row is ever skipped)
+                for k in range(kstart.shape[1]):
+                    kstart[c + 1, k] += 1
+            else:
+                kstart[c + 1, kind[i]] += 1
         for c in range(nc):
             start[c + 1] += start[c]
+            for k in range(kstart.shape[1]):
+                kstart[c + 1, k] += kstart[c, k]
         for c in range(nc):
             cursor[c] = start[c]
         for i in range(n):
@@ -128,22 +139,32 @@ class CellGrid:
         self.inv = 1.0 / size
         nc = self.ncx * self.ncy * self.ncz
         self.start = np.zeros(nc + 1, np.int64)
+        self.kstart = np.zeros((nc + 1, NKINDS), np.int64)
         self.cursor = np.zeros(nc, np.int64)
         self.resize(n)
 
     def resize(self, n):
         self.cell = np.zeros(n, np.int64)
         self.order = np.arange(n, dtype=np.int64)
+        self._anykind = np.full(n, -1, np.int64)
 
-    def bin(self, pos):
+    def bin(self, pos, kind=None):
+        """Bin ``pos``; with ``kind`` (each particle's kind) the grid also counts each kind per cell
+        (``kstart``: the counts of the cells before c, the pair loops skip a row holding no source)."""
         if pos.shape[1] != self.dim:
             raise ValueError(f"positions of {pos.shape[1]} coordinates binned on a {self.dim}D grid")
-        _kernels()[self.dim](pos, self.x0, self.y0, self.z0, self.inv, self.ncx, self.ncy, self.ncz, self.cell,
-                          self.start, self.order, self.cursor)
+        if kind is None:
+            if len(self._anykind) != len(pos):
+                self._anykind = np.full(len(pos), -1, np.int64)
+            kind = self._anykind
+        _kernels()[self.dim](pos, kind, self.x0, self.y0, self.z0, self.inv, self.ncx, self.ncy, self.ncz, self.cell,
+                          self.start, self.order, self.cursor, self.kstart)
 
     def data(self) -> GridData:
+        """The grid for the compiled loops: cell offsets ``start``, the cell-sorted ``order``, each particle's
+        ``cell``, the geometry, and ``kstart`` (nc + 1, NKINDS), the particles of each kind before each cell."""
         return GridData(self.start, self.order, self.cell, self.x0, self.z0, self.inv, self.ncx, self.ncz,
-                        self.radius**2, self.reach, self.y0, self.ncy)
+                        self.radius**2, self.reach, self.y0, self.ncy, self.kstart)
 
     def pairs(self, pos):
         """All ordered pairs closer than the radius (after :meth:`bin`)."""

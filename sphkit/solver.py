@@ -211,7 +211,7 @@ class Solver:
         d = p.data()
         for k, b in enumerate(self.bodies):
             b.update_particles(d, k)
-        self.grid.bin(p.pos)
+        self.grid.bin(p.pos, p.kind)
         g = self.grid.data()
         self.timers["neighbours"] += time.perf_counter() - t0
         self.pipeline.run(self._before, d, g, self.timers)
@@ -233,7 +233,7 @@ class Solver:
     def sort(self):
         """Re-sort every particle array by cell for memory locality."""
         t0 = time.perf_counter()
-        self.grid.bin(self.particles.pos)
+        self.grid.bin(self.particles.pos, self.particles.kind)
         self.particles.permute(self.grid.order.copy())
         self.timers["neighbours"] += time.perf_counter() - t0
 
@@ -247,7 +247,7 @@ class Solver:
         elif any(q.spec.loop == "pair" for q in passes):
             t0 = time.perf_counter()
             d = self.particles.data()
-            self.grid.bin(self.particles.pos)
+            self.grid.bin(self.particles.pos, self.particles.kind)
             g = self.grid.data()
             self.timers["neighbours"] += time.perf_counter() - t0
         else:  # particle passes only: no neighbour grid needed

@@ -102,3 +102,22 @@ def test_auto_loop_times_both_forms_on_the_run_and_keeps_the_faster():
     assert c.form == "buffer" and len(c.history) >= 2
     with pytest.raises(ValueError, match="scheme.loop"):
         LoopChoice({}, "fastest")
+
+
+@pytest.mark.parametrize("name,over", [("dam-break-single", {"dx": 0.05}), ("quickstart-3d", {"dx": 0.04})])
+def test_the_walls_pass_skips_dry_rows_and_gives_the_same_walls(name, over):
+    """The walls pass reads fluid only: binned with the kinds it skips the grid rows that hold no fluid, and gives
+    the wall pressures and densities of the scan over every row, bitwise (the same terms in the same order)."""
+    s = load_scene(name, {"output.dir": "unused", **over}).build()
+    p = s.particles
+    walls = s.pipeline["walls"]
+    out = []
+    for kind in (None, p.kind):
+        s.grid.bin(p.pos, kind)
+        g = s.grid.data()
+        p.p[p.kind != FLUID] = np.nan
+        walls(p.data(), g)
+        out.append((p.p.copy(), p.rho.copy()))
+    assert np.isfinite(out[0][0]).all()
+    np.testing.assert_array_equal(out[1][0], out[0][0])
+    np.testing.assert_array_equal(out[1][1], out[0][1])

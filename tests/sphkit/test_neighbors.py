@@ -59,3 +59,22 @@ def test_same_pairs_as_ckdtree_in_3d(reach):
     assert sorted(grid.order.tolist()) == list(range(len(pos)))
     with pytest.raises(ValueError, match="3D grid"):
         grid.bin(pos[:, :2].copy())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_grid_counts_each_kind_per_cell(dim):
+    """``kstart[c, k]``: the particles of kind k in the cells before c (what a pair loop reads to skip a row
+    with no source); without kinds every particle counts as every kind."""
+    rng = np.random.default_rng(3)
+    lo, hi = np.zeros(dim), np.full(dim, 0.5)
+    pos = rng.uniform(lo - 0.05, hi + 0.05, (1500, dim))
+    kind = rng.integers(0, 3, len(pos))
+    grid = CellGrid(lo, hi, 0.07, len(pos))
+    grid.bin(pos, kind)
+    nc = len(grid.start) - 1
+    for k in range(3):
+        want = np.concatenate([[0], np.cumsum(np.bincount(grid.cell[kind == k], minlength=nc))])
+        np.testing.assert_array_equal(grid.kstart[:, k], want)
+    grid.bin(pos)
+    for k in range(3):
+        np.testing.assert_array_equal(grid.kstart[:, k], grid.start)
