@@ -48,12 +48,20 @@ from sphkit.interfaces import Formulation
 from sphkit.jit import jit
 from sphkit.particles import BODY, FLUID, WALL
 from sphkit.passes import RATES, Contribution, PassSpec
+from sphkit.vec import vaccumulate_from, vdot, vneg, vrow, vrow_from, vscale, vsub, vzero
 
 from .pair_terms import pressure_from_eos
 
 
-#: m_i (unnormalised) read in this evaluation, and the solid's colour gradient summed in it for the next one
+#: m_i (unnormalised) read in this evaluation, and the solid's colour gradient summed in it for the next one (2D)
 FIELDS = ("riemann_wall_nx", "riemann_wall_nz", "riemann_wall_gx", "riemann_wall_gz")
+FIELDS_3D = ("riemann_wall_nx", "riemann_wall_ny", "riemann_wall_nz", "riemann_wall_gx", "riemann_wall_gy",
+             "riemann_wall_gz")
+
+
+def fields_for(dim: int) -> tuple:
+    """The extra fields of the mirrored walls in a ``dim``-D scene: m_i's components, then the colour gradient's."""
+    return FIELDS if dim == 2 else FIELDS_3D
 NORMALS = PassSpec("riemann-normals", "particle", targets=(FLUID,), stage="pre-rates", timer="rates")
 
 
@@ -70,8 +78,6 @@ def riemann_np(rho_l, p_l, c_l, u_l, rho_r, p_r, c_r, u_r, eta, jump=True):
 
 class RiemannRezavand2020(Formulation):
     """Riemann-SPH for two phases of one or several sound speeds (Rezavand et al. 2020)."""
-
-    dims = (2,)  # its extra fields and sums are the (x, z) plane's
 
     name = "riemann"
     reference = "Rezavand, Zhang & Hu 2020, J Comput Phys 402, 109092; Zhang, Hu & Adams 2017 (limiter, walls)"
@@ -113,50 +119,50 @@ class RiemannRezavand2020(Formulation):
         return riemann
 
     def extra_fields(self, dim=2):
-        return FIELDS if self.wall_state == "mirror" else ()
+        return fields_for(dim) if self.wall_state == "mirror" else ()
 
     def make(self, ctx):
         riemann = self.make_riemann()
         riemann_mean = self.model_copy(update={"eta": 0.0}).make_riemann()
         density_of = make_phase_select([e.make()[1] for e in ctx.phases])
-        gx, gz = ctx.gravity
+        dim = int(ctx.dim)
+        three = dim == 3  # a compile-time constant: the 2D code has no y
+        g = tuple(map(float, ctx.gravity))
         c_wall = float(ctx.c_ref)
         mirror = self.wall_state == "mirror"
         full_head = self.wall_head == "full"
-        if mirror:
-            kmx, kmz, kgx, kgz = (ctx.field_index(n) for n in FIELDS)
-        else:
-            kmx = kmz = kgx = kgz = 0
+        fields = fields_for(dim)
+        # m_i in the first dim columns, the colour gradient in the next dim (contiguous: sphkit.context)
+        km, kg = (ctx.field_index(fields[0]), ctx.field_index(fields[dim])) if mirror else (0, 0)
 
         @jit
         def shift_normals(i, d):  # the last evaluation's colour gradient becomes this one's wall normal
             e = d.extra
-            e[i, kmx] = e[i, kgx]
-            e[i, kmz] = e[i, kgz]
-            e[i, kgx] = 0.0
-            e[i, kgz] = 0.0
+            for k in range(dim):
+                e[i, km + k] = e[i, kg + k]
+                e[i, kg + k] = 0.0
 
         @jit
         def colour(i, j, rv, r, r2, gw, d):  # into i's own fields only; adds nothing to the rates
-            gwx, gwz = gw  # 2D only (the method refuses a 3D scene)
-            v = d.mass[j] / d.rho[j]
-            d.extra[i, kgx] += v * gwx
-            d.extra[i, kgz] += v * gwz
-            return 0.0, (0.0, 0.0)
+            vaccumulate_from(d.extra, i, kg, vscale(d.mass[j] / d.rho[j], gw))
+            return 0.0, vzero(rv)
+
+        @jit
+        def unit(rv, r):  # n = (x_j - x_i) / r
+            if three:
+                return (-rv[0] / r, -rv[1] / r, -rv[2] / r)
+            return (-rv[0] / r, -rv[1] / r)
 
         @jit
         def term(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
-            nx = -rx / r  # n = (x_j - x_i) / r
-            nz = -rz / r
+            nv = unit(rv, r)
             rho_i = d.rho[i]
             p_i = d.p[i]
             c_i = d.c[i]
-            u_l = d.vel[i, 0] * nx + d.vel[i, 1] * nz
-            u_j = d.vel[j, 0] * nx + d.vel[j, 1] * nz
+            u_l = vdot(vrow(d.vel, i, rv), nv)
+            u_j = vdot(vrow(d.vel, j, rv), nv)
             v_j = d.mass[j] / d.rho[j]
-            ngw = nx * gwx + nz * gwz
+            ngw = vdot(nv, gw)
             if d.kind[j] == FLUID or not mirror:
                 if d.kind[j] == FLUID:
                     rho_j, p_j, c_j = d.rho[j], d.p[j], d.c[j]
@@ -164,55 +170,50 @@ class RiemannRezavand2020(Formulation):
                     rho_j, p_j, c_j = d.rho[j], d.p[j], c_wall
                 ustar, pstar = riemann(rho_i, p_i, c_i, u_l, rho_j, p_j, c_j, u_j)
             else:
-                e = d.extra
-                head = (d.bacc[j, 0] - gx) * rx + (d.bacc[j, 1] - gz) * rz  # (a_w - g) . (x_i - x_w)
+                head = vdot(vsub(vrow(d.bacc, j, rv), g), rv)  # (a_w - g) . (x_i - x_w)
                 p_j = p_i + rho_i * head if (head > 0.0 or full_head) else p_i
                 rho_j = density_of(d.phase[i], p_j)
                 ustar, _ = riemann_mean(rho_i, p_i, c_i, u_l, rho_j, p_j, c_i, 2.0 * u_j - u_l)
-                mx = e[i, kmx]
-                mz = e[i, kmz]
-                mm = np.sqrt(mx * mx + mz * mz)
+                m = vrow_from(d.extra, i, km, rv)
+                mm = np.sqrt(vdot(m, m))
                 if mm > 0.0:
-                    um = ((d.vel[i, 0] - d.vel[j, 0]) * mx + (d.vel[i, 1] - d.vel[j, 1]) * mz) / mm
+                    um = vdot(vsub(vrow(d.vel, i, rv), vrow(d.vel, j, rv)), m) / mm
                     _, pstar = riemann(rho_i, p_i, c_i, um, rho_j, p_j, c_i, -um)
                 else:
                     _, pstar = riemann_mean(rho_i, p_i, c_i, 0.0, rho_j, p_j, c_i, 0.0)
             s = -2.0 * pstar * v_j / rho_i
-            return 2.0 * rho_i * (u_l - ustar) * ngw * v_j, (s * gwx, s * gwz)
+            return 2.0 * rho_i * (u_l - ustar) * ngw * v_j, vscale(s, gw)
 
         @jit
         def term_both(a, b, rv, r, r2, gw, d):  # one Riemann problem for both directions
             if d.kind[a] != FLUID or d.kind[b] != FLUID:
                 a0, av = term(a, b, rv, r, r2, gw, d)
-                b0, bv = term(b, a, (-rv[0], -rv[1]), r, r2, (-gw[0], -gw[1]), d)
+                b0, bv = term(b, a, vneg(rv), r, r2, vneg(gw), d)
                 return a0, av, b0, bv
-            rx, rz = rv
-            gwx, gwz = gw
-            nx = -rx / r
-            nz = -rz / r
+            nv = unit(rv, r)
             rho_a = d.rho[a]
             rho_b = d.rho[b]
-            u_a = d.vel[a, 0] * nx + d.vel[a, 1] * nz
-            u_b = d.vel[b, 0] * nx + d.vel[b, 1] * nz
+            u_a = vdot(vrow(d.vel, a, rv), nv)
+            u_b = vdot(vrow(d.vel, b, rv), nv)
             v_a = d.mass[a] / rho_a
             v_b = d.mass[b] / rho_b
-            ngw = nx * gwx + nz * gwz  # the same seen from b: (-n) . (-grad W)
+            ngw = vdot(nv, gw)  # the same seen from b: (-n) . (-grad W)
             # seen from b the problem is mirrored: U*_ba = -U*_ab, P*_ba = P*_ab (the same operations, exactly)
             ustar, pstar = riemann(rho_a, d.p[a], d.c[a], u_a, rho_b, d.p[b], d.c[b], u_b)
             sa = -2.0 * pstar * v_b / rho_a
             sb = -2.0 * pstar * v_a / rho_b
-            return (2.0 * rho_a * (u_a - ustar) * ngw * v_b, (sa * gwx, sa * gwz),
-                    2.0 * rho_b * (-u_b + ustar) * ngw * v_a, (-(sb * gwx), -(sb * gwz)))
+            return (2.0 * rho_a * (u_a - ustar) * ngw * v_b, vscale(sa, gw),
+                    2.0 * rho_b * (-u_b + ustar) * ngw * v_a, vneg(vscale(sb, gw)))
 
         out = [pressure_from_eos(ctx),
                # cost: its rates pass 124.5 ms/step against the paper's 94.0 (h_w/dx = 120, docs/performance.md)
                Contribution(RATES, pair=term, pair_both=term_both, label=f"{self.name}: continuity and pressure gradient",
-                            reads=("vel", "rho", "p", "c", "mass", "phase", "bacc") + (FIELDS[:2] if mirror else ()),
+                            reads=("vel", "rho", "p", "c", "mass", "phase", "bacc") + (fields[:dim] if mirror else ()),
                             writes=("drho", "acc"), read_sources=(FLUID,) if mirror else None, cost=0.32)]
         if mirror:
-            out += [Contribution(NORMALS, particle=shift_normals, label=self.name, writes=FIELDS),
+            out += [Contribution(NORMALS, particle=shift_normals, label=self.name, writes=fields),
                     Contribution(RATES, pair=colour, sources=(WALL, BODY), pure=False,
-                                 label=f"{self.name}: wall normal", reads=("mass", "rho"), updates=FIELDS[2:])]
+                                 label=f"{self.name}: wall normal", reads=("mass", "rho"), updates=fields[dim:])]
         return out
 
     def rates_np(self, pos, vel, rho, p, mass, c, phase, kind, bacc, grad_np, gravity, phases, c_wall=None,

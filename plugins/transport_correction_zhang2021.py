@@ -14,6 +14,9 @@ div r < 1.5 flags the surface particles themselves (Lind et al. 2012, J. Comput.
 surface indicator, which also leaves the surface particles' neighbours alone); the default 1.9 leaves the top two
 rows alone in one pass (their div r 1.2 and 1.7 for the renormalised Gaussian at h = 1.33 dx, the third row's
 1.97; at a wall that stands above the surface, 1.5 and 1.8), which a threshold of 1.5 would push up the wall.
+In 3D div r = 3 inside and the threshold is ``free_surface`` x 3/2 (2.85 by default; SPHinXsys scales its
+indicator with the dimension likewise): with Wendland C2 at h = 1.33 dx the top rows' div r are 2.02, 2.87 and
+2.94 (the interior's, the kernel's lattice sum 1.8% short of 3), so it leaves the top row alone and moves the second.
 The shift is |delta x_i| ~ alpha h (1 - completeness of i's stencil): near a wall the stencil is completed by
 the wall particles, so a light particle is not pulled into the wall. The velocity is left alone (a correction of
 the transport, not of the momentum).
@@ -33,14 +36,14 @@ from sphkit.interfaces import Term
 from sphkit.jit import jit
 from sphkit.particles import BODY, FLUID, WALL
 from sphkit.passes import Contribution, PassSpec
+from sphkit.vec import vdot, vscale, vset_from, vzero
 
-FIELDS = ("transport_dx", "transport_dz")  #: the shift of the last step
+FIELDS = ("transport_dx", "transport_dz")  #: the shift of the last step (2D)
+FIELDS_3D = ("transport_dx", "transport_dy", "transport_dz")
 
 
 class TransportCorrectionZhang2021(Term):
     """The light phase's position correction of Zhang, Rezavand & Hu (2021)."""
-
-    dims = (2,)  # its extra fields and sums are the (x, z) plane's
 
     name = "transport-correction"
     reference = "Adami, Hu & Adams 2013; Zhang, Rezavand & Hu 2021, J Comput Phys 429 (Eq. 14); Rezavand et al. 2020"
@@ -51,10 +54,11 @@ class TransportCorrectionZhang2021(Term):
                                                        "than the heaviest")
     every: int = Field(1, ge=1, description="after every this many steps")
     free_surface: float = Field(1.9, ge=0.0, le=2.0, description="a particle whose div r is below this is at a "
-                                "free surface and is not moved (the top two rows in 2D; 0: move every one)")
+                                "free surface and is not moved (the top two rows in 2D; 0: move every one); "
+                                "given for 2D, where div r = 2 inside: a 3D scene compares div r with it times 3/2")
 
     def extra_fields(self, dim=2):
-        return FIELDS
+        return FIELDS if dim == 2 else FIELDS_3D
 
     def make(self, ctx):
         rho0 = [e.rho0 for e in ctx.phases]
@@ -65,10 +69,12 @@ class TransportCorrectionZhang2021(Term):
         mask = 0
         for k in chosen:
             mask |= 1 << int(k)
-        k_dx, k_dz = (ctx.field_index(n) for n in FIELDS)
+        dim = int(ctx.dim)
+        fields = self.extra_fields(dim)
+        k0 = ctx.field_index(fields[0])  # the shift's components in dim contiguous columns
         scale = -2.0 * float(self.alpha) * ctx.h * ctx.h
         every = int(self.every)
-        surface = float(self.free_surface)
+        surface = float(self.free_surface) * dim / 2.0  # div r = dim inside a fluid
         sums = PassSpec("transport-sums", "pair", targets=(FLUID,), sources=(FLUID, WALL, BODY), stage="post-rates",
                         symmetric=True, when="step", every=every, timer="transport")
         shift = PassSpec("transport-shift", "particle", targets=(FLUID,), stage="shift", when="step", every=every,
@@ -76,35 +82,30 @@ class TransportCorrectionZhang2021(Term):
 
         @jit
         def pair(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             if not (mask >> d.phase[i]) & 1:
-                return 0.0, (0.0, 0.0)
+                return 0.0, vzero(rv)
             v = d.mass[j] / d.rho[j]
-            return v * gwx, (v * gwz, -v * (rx * gwx + rz * gwz))  # the last: i's div r
+            return -v * vdot(rv, gw), vscale(v, gw)  # i's div r; the sum of V_j grad W
 
         @jit
         def store(i, s0, sv, d):
-            s1, s2 = sv
-            if s2 < surface:  # on a free surface: left where it is
-                d.extra[i, k_dx] = 0.0
-                d.extra[i, k_dz] = 0.0
+            if s0 < surface:  # on a free surface: left where it is
+                vset_from(d.extra, i, k0, vzero(sv))
             else:
-                d.extra[i, k_dx] = scale * s0
-                d.extra[i, k_dz] = scale * s1
+                vset_from(d.extra, i, k0, vscale(scale, sv))
 
         @jit
         def move(i, d):
-            d.pos[i, 0] += d.extra[i, k_dx]
-            d.pos[i, 1] += d.extra[i, k_dz]
+            for k in range(dim):
+                d.pos[i, k] += d.extra[i, k0 + k]
 
         # cost: its pair pass 37.7 ms/step against the paper's rates pass 94.0 (h_w/dx = 120, docs/performance.md)
         return [Contribution(sums, pair=pair, finalize=store, label=self.name, reads=("pos", "mass", "rho", "phase"),
-                             writes=FIELDS, cost=-0.6),
-                Contribution(shift, particle=move, label=self.name, reads=FIELDS, writes=("pos",))]
+                             writes=fields, cost=-0.6),
+                Contribution(shift, particle=move, label=self.name, reads=fields, writes=("pos",))]
 
     def shift_np(self, pos, rho, mass, phase, kind, grad_np, h, phases):
-        """delta x (n, 2) of every particle, all pairs in numpy (tests); ``phases`` the corrected indices."""
+        """delta x (n, dim) of every particle, all pairs in numpy (tests); ``phases`` the corrected indices."""
         import numpy as np
 
         r = pos[:, None, :] - pos[None, :, :]
@@ -114,5 +115,5 @@ class TransportCorrectionZhang2021(Term):
         vol = (mass / rho)[None, :]
         div_r = -(vol * (r * gw).sum(-1)).sum(1)
         shift = -2.0 * self.alpha * h * h * (vol[..., None] * gw).sum(1)
-        shift[div_r < self.free_surface] = 0.0
+        shift[div_r < self.free_surface * pos.shape[1] / 2.0] = 0.0
         return shift

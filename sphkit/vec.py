@@ -35,10 +35,21 @@ def vrow(a, i, like):
     return tuple(a[i, k] for k in range(len(like)))
 
 
+def vrow_from(a, i, k0, like):
+    """Columns k0 .. k0 + dim - 1 of row i of ``a`` as a vector of ``like``'s length (an extra field's vector)."""
+    return tuple(a[i, k0 + k] for k in range(len(like)))
+
+
 def vset(a, i, v):
     """Store the vector ``v`` in row i of ``a``."""
     for k in range(len(v)):
         a[i, k] = v[k]
+
+
+def vset_from(a, i, k0, v):
+    """Store the vector ``v`` in row i of ``a`` from column ``k0`` on (a[i, k0 + k] = v[k])."""
+    for k in range(len(v)):
+        a[i, k0 + k] = v[k]
 
 
 def vaccumulate_from(a, i, k0, v):
@@ -104,6 +115,13 @@ def _vrow(a, i, like):
     return lambda a, i, like: (a[i, 0], a[i, 1], a[i, 2])
 
 
+@overload(vrow_from)
+def _vrow_from(a, i, k0, like):
+    if _count(like) == 2:
+        return lambda a, i, k0, like: (a[i, k0], a[i, k0 + 1])
+    return lambda a, i, k0, like: (a[i, k0], a[i, k0 + 1], a[i, k0 + 2])
+
+
 @overload(vset)
 def _vset(a, i, v):
     if _count(v) == 2:
@@ -117,6 +135,21 @@ def _vset(a, i, v):
         a[i, 1] = v[1]
         a[i, 2] = v[2]
     return set3
+
+
+@overload(vset_from)
+def _vset_from(a, i, k0, v):
+    if _count(v) == 2:
+        def put2(a, i, k0, v):
+            a[i, k0] = v[0]
+            a[i, k0 + 1] = v[1]
+        return put2
+
+    def put3(a, i, k0, v):
+        a[i, k0] = v[0]
+        a[i, k0 + 1] = v[1]
+        a[i, k0 + 2] = v[2]
+    return put3
 
 
 @overload(vaccumulate_from)

@@ -9,11 +9,12 @@ from sphkit.hookspecs import hookimpl
 
 @hookimpl
 def sphkit_register(registry):
-    from . import bench_standard, cabin, dam_break, droplet, sinking_box, spheric_t2
+    from . import bench_standard, cabin, dam_break, droplet, floating_box, sinking_box, spheric_t2
 
     registry.add_case(dam_break.DamBreak)
     registry.add_case(sinking_box.SinkingBox)
     registry.add_case(droplet.Droplet)
     registry.add_case(cabin.Cabin)
     registry.add_case(spheric_t2.SphericT2)
+    registry.add_case(floating_box.FloatingBox)
     registry.add_bench(bench_standard.StandardScenes)

@@ -41,8 +41,7 @@ def test_the_domain_sets_the_dimension_and_every_vector_follows_it():
         Scene.model_validate(two_d)
 
 
-@pytest.mark.parametrize("method", [{"scheme.formulation": "riemann", "scheme.boundary": "mirror"},
-                                    {"scheme.terms": [{"name": "delta-antuono"}]},
+@pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "delta-antuono"}]},
                                     {"scheme.terms": [{"name": "surface-tension-csf", "sigma": 0.07}]}])
 def test_a_method_of_the_plane_is_refused_in_3d_by_name(method):
     data = tank()
@@ -170,3 +169,96 @@ def test_a_short_3d_run_writes_3d_snapshots_probes_and_a_picture(tmp_path):
     assert (out / "snapshot.png").stat().st_size > 1000
     rows = (out / "probes.csv").read_text().splitlines()
     assert rows[0] == "time,P1" and len(rows) >= 4
+
+
+def two_phase_tank(dx=0.025):
+    """A closed 3D tank, water on its floor and air above, with the Riemann scheme and mirrored walls."""
+    data = tank(dx=dx, size=(0.2, 0.1, 0.2), water=(0.2, 0.1, 0.1), formulation={"name": "riemann"},
+                boundary={"name": "mirror", "layers": 3}, viscosity="none")
+    data["walls"]["sides"] = ["left", "right", "front", "back", "bottom", "top"]
+    data["phases"] = {"water": {"eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 15.0}},
+                      "air": {"eos": {"name": "linear", "rho0": 1.29, "sound_speed": 15.0}}}
+    data["blocks"] = data["blocks"] + [{"phase": "air", "fill": True}]
+    return data
+
+
+def test_the_riemann_scheme_in_3d_equals_its_numpy_reference_with_mirrored_walls():
+    """Two phases in 3D (water under air, mirrored walls on every side): the compiled continuity and momentum of
+    the Riemann scheme equal its numpy reference summed over every pair, the wall normal it reads is the last
+    evaluation's colour gradient."""
+    s, p, fl = _perturbed(two_phase_tank(), seed=5)
+    assert set(p.phase[fl]) == {0, 1}
+    f, k = s.scheme.formulation, s.scheme.kernel
+    s.evaluate()
+    m = np.column_stack([p.extra_field(f"riemann_wall_g{a}") for a in "xyz"]).copy()
+    assert np.abs(m).max() > 0
+    s.evaluate()  # reads the first evaluation's normal
+    np.testing.assert_array_equal(np.column_stack([p.extra_field(f"riemann_wall_n{a}") for a in "xyz"]), m)
+    drho, acc, normal = f.rates_np(p.pos, p.vel, p.rho, p.p, p.mass, p.c, p.phase, p.kind, p.bacc,
+                                   lambda r2: k.grad_factor_np(r2, s.h, dim=3), s.ctx.gravity, s.ctx.phases, s.ctx.c_ref,
+                                   wall_normal=m)
+    g = np.array(s.ctx.gravity)
+    np.testing.assert_allclose(p.drho[fl], drho[fl], rtol=0, atol=1e-11 * np.abs(drho[fl]).max())
+    np.testing.assert_allclose(p.acc[fl] - g, acc[fl], rtol=0, atol=1e-11 * np.abs(acc[fl]).max())
+    got = np.column_stack([p.extra_field(f"riemann_wall_g{a}") for a in "xyz"])
+    np.testing.assert_allclose(got[fl], normal[fl], rtol=0, atol=1e-12 * np.abs(normal).max())
+
+
+def test_a_two_phase_3d_tank_at_rest_stirs_no_more_than_the_same_tank_in_2d():
+    """Water under air in a closed tank, hydrostatic at t = 0, the Riemann scheme with one sound speed: after 0.05 s
+    the water's largest speed in 3D is within twice the 2D tank's (the start's acoustic transient, ~0.06 m/s in
+    2D at dx = 0.025 m), nothing is non-finite and no particle has crossed a wall."""
+    from sphkit.diagnostics import wall_penetration
+
+    speeds = {}
+    for dim in (2, 3):
+        data = two_phase_tank(dx=0.025)
+        data["end_time"] = 0.05
+        if dim == 2:
+            data["domain"] = {"min": [0.0, 0.0], "max": [0.2, 0.2]}
+            data["walls"]["sides"] = ["left", "right", "bottom", "top"]
+            data["blocks"] = [{"phase": "water", "min": [0.0, 0.0], "max": [0.2, 0.1]}, {"phase": "air", "fill": True}]
+        scene = Scene.model_validate(data)
+        s = scene.build()
+        while s.time < scene.end_time:
+            s.step()
+        p = s.particles
+        water = (p.kind == FLUID) & (p.phase == 0)
+        assert np.isfinite(p.vel[p.kind == FLUID]).all()
+        speeds[dim] = float(np.linalg.norm(p.vel[water], axis=1).max())
+        n, _ = wall_penetration(p, scene.domain, scene.walls.sides, s.dx)
+        assert n == 0
+    print(f"two-phase tank at rest, Riemann, after 0.05 s: largest water speed 2D {speeds[2]:.4f}, 3D {speeds[3]:.4f} m/s")
+    assert speeds[3] < 2.0 * speeds[2] and speeds[2] < 0.1
+
+
+def test_the_transport_correction_in_3d_equals_its_numpy_reference_and_leaves_a_lattice_alone():
+    """The light phase's position shift in 3D (both phases corrected, div r against 1.9 x 3/2): the compiled step
+    passes move each fluid particle by the numpy reference's shift; an unperturbed interior lattice moves not at
+    all; an open 3D tank's top row is left where it is."""
+    data = two_phase_tank()
+    data["scheme"]["terms"] = [{"name": "transport-correction", "phases": [0, 1]}]
+    s, p, fl = _perturbed(data, seed=6)
+    t, k = s.scheme.terms[0], s.scheme.kernel
+    grad = lambda r2: k.grad_factor_np(r2, s.h, dim=3)  # noqa: E731
+    before = p.pos.copy()
+    ref = t.shift_np(p.pos, p.rho, p.mass, p.phase, p.kind, grad, s.h, [0, 1])
+    assert np.abs(ref).max() > 0
+    s.after_step(s.pipeline.step_passes(0))
+    np.testing.assert_allclose(p.pos - before, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    big = two_phase_tank()
+    big["scheme"]["terms"] = data["scheme"]["terms"]
+    big["domain"]["max"] = [0.3, 0.2, 0.4]
+    big["blocks"][0]["max"] = [0.3, 0.2, 0.2]
+    s2 = Scene.model_validate(big).build()
+    q = s2.particles
+    start = q.pos.copy()
+    s2.after_step(s2.pipeline.step_passes(0))  # the compiled shift of an unperturbed lattice
+    inner = (q.kind == FLUID) & np.all((start > 3 * s.dx) & (start < np.array([0.3, 0.2, 0.4]) - 3 * s.dx), axis=1)
+    inner &= np.abs(start[:, 2] - 0.2) > 3 * s.dx  # away from the interface (a jump of volume)
+    assert inner.sum() > 0 and np.abs(q.pos[inner] - start[inner]).max() < 1e-6 * s.dx
+    open_top = tank(terms=[{"name": "transport-correction", "phases": [0]}])
+    o = Scene.model_validate(open_top).build().particles
+    ref3 = t.shift_np(o.pos, o.rho, o.mass, o.phase, o.kind, grad, s.h, [0])
+    top = (o.kind == FLUID) & (o.pos[:, 2] > 0.1 - s.dx)  # div r 2.02 (the next rows' 2.87, 2.94: moved)
+    assert top.sum() > 0 and np.abs(ref3[top]).max() == 0.0
