@@ -7,11 +7,12 @@ runs over fluid particles of the two phases (walls and other phases take no part
     kappa_i = d sum_j phi_ij (n^_i - n^_j) . grad_i W_ij V_j / sum_j phi_ij r_ij |grad_i W_ij| V_j   (Eq. 20,
               as kappa = -div n^; phi_ij = 1 where both normals are reliable, |n| > min_normal / h)
     a_i += sigma kappa_i n_i / rho_i                                          (Eq. 16, F = sigma kappa grad c)
-A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D). The reliability threshold
+A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D; 2 sigma / R for a sphere,
+where the lattice sphere of R = 5 dx reads the |n|-weighted curvature 0.995 x 2 / R: tests/sphkit/test_three_d.py). The reliability threshold
 is low (1e-4 / h): the normalised divergence restricted to a narrower band is biased high on a circle (the
 |n|-weighted curvature of the lattice circle reads 1.051 / R at R/dx = 20 and 1.058 / R at 40 with Morris's
 0.01 / h, 1.019 and 1.023 with 1e-4 / h, where the whole colour-gradient band takes part). Two pre-passes on the
-pipeline (``csf-normal-a-b`` and ``csf-curvature-a-b``, the normal and the curvature kept in three extra fields
+pipeline (``csf-normal-a-b`` and ``csf-curvature-a-b``, the normal and the curvature kept in dim + 1 extra fields
 named after the pair, written to VTU as any extra field) and a per-particle term of the rates pass.
 """
 
@@ -22,12 +23,11 @@ from sphkit.interfaces import Term
 from sphkit.jit import jit
 from sphkit.particles import FLUID
 from sphkit.passes import RATES, Contribution, PassSpec
+from sphkit.vec import vcomponents, vdot, vrow_from, vscale, vset_from, vsub, vzero
 
 
 class SurfaceTensionCSF(Term):
     """CSF surface tension between two phases (Adami et al. 2010)."""
-
-    dims = (2,)  # its extra fields and sums are the (x, z) plane's
 
     name = "surface-tension-csf"
     reference = "Brackbill, Kothe & Zemach 1992; Adami, Hu & Adams 2010, J Comput Phys 229 (Eqs 16, 20)"
@@ -44,22 +44,26 @@ class SurfaceTensionCSF(Term):
             raise ValueError(f"phases {tuple(v)}: two different phase indices")
         return v
 
-    def _fields(self):
+    def _fields(self, dim=2):
         a, b = self.phases
-        return tuple(f"csf{a}{b}_{n}" for n in ("nx", "nz", "kappa"))
+        return tuple(f"csf{a}{b}_{n}" for n in (("nx", "nz") if dim == 2 else ("nx", "ny", "nz")) + ("kappa",))
 
     def extra_fields(self, dim=2):
-        return self._fields()
+        return self._fields(dim)
 
     def make(self, ctx):
         a, b = (int(k) for k in self.phases)
         if max(a, b) >= len(ctx.phases):
             raise ValueError(f"surface-tension-csf.phases: {self.phases} names a phase the scene lacks "
                              f"(0..{len(ctx.phases) - 1})")
-        knx, knz, kk = (ctx.field_index(n) for n in self._fields())
+        ndim = int(ctx.dim)
+        three = ndim == 3  # a compile-time constant
+        f = self._fields(ndim)
+        kn, kk = ctx.field_index(f[0]), ctx.field_index(f[-1])  # n in ndim contiguous columns, then kappa
+        like = (0.0,) * ndim
         sigma = float(self.sigma)
         n_min = float(self.min_normal) / ctx.h
-        dim = float(ctx.dim)
+        dim = float(ndim)
         normal = PassSpec(f"csf-normal-{a}-{b}", "pair", targets=(FLUID,), sources=(FLUID,), stage="pre-rates",
                           timer="rates")
         curvature = PassSpec(f"csf-curvature-{a}-{b}", "pair", targets=(FLUID,), sources=(FLUID,), stage="pre-rates",
@@ -67,63 +71,60 @@ class SurfaceTensionCSF(Term):
 
         @jit
         def colour_grad(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             pi, pj = d.phase[i], d.phase[j]
             if (pi != a and pi != b) or (pj != a and pj != b) or pi == pj:
-                return 0.0, (0.0, 0.0)
+                return 0.0, vzero(rv)
             dc = (1.0 if pj == a else 0.0) - (1.0 if pi == a else 0.0)
             v = d.mass[j] / d.rho[j]
-            return dc * v * gwx, (dc * v * gwz, 0.0)
+            return 0.0, vscale(dc * v, gw)
 
         @jit
         def store_normal(i, s0, sv, d):
-            s1, s2 = sv
-            d.extra[i, knx] = s0
-            d.extra[i, knz] = s1
+            vset_from(d.extra, i, kn, sv)
+
+        @jit
+        def hat(n, m):  # n / |n|
+            if three:
+                return (n[0] / m, n[1] / m, n[2] / m)
+            return (n[0] / m, n[1] / m)
 
         @jit
         def div_terms(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             pi, pj = d.phase[i], d.phase[j]
             if (pi != a and pi != b) or (pj != a and pj != b):
-                return 0.0, (0.0, 0.0)
-            e = d.extra
-            nix, niz = e[i, knx], e[i, knz]
-            njx, njz = e[j, knx], e[j, knz]
-            mi = np.sqrt(nix * nix + niz * niz)
-            mj = np.sqrt(njx * njx + njz * njz)
+                return 0.0, vzero(rv)
+            ni = vrow_from(d.extra, i, kn, rv)
+            nj = vrow_from(d.extra, j, kn, rv)
+            mi = np.sqrt(vdot(ni, ni))
+            mj = np.sqrt(vdot(nj, nj))
             if mi <= n_min or mj <= n_min:
-                return 0.0, (0.0, 0.0)
+                return 0.0, vzero(rv)
             v = d.mass[j] / d.rho[j]
-            num = ((nix / mi - njx / mj) * gwx + (niz / mi - njz / mj) * gwz) * v
-            den = r * np.sqrt(gwx * gwx + gwz * gwz) * v
-            return num, (den, 0.0)
+            num = vdot(vsub(hat(ni, mi), hat(nj, mj)), gw) * v
+            den = r * np.sqrt(vdot(gw, gw)) * v
+            return num, vcomponents(den, 0.0, 0.0, rv)
 
         @jit
         def store_curvature(i, s0, sv, d):
-            s1, s2 = sv
+            s1 = sv[0]
             d.extra[i, kk] = dim * s0 / s1 if s1 > 0.0 else 0.0
 
         @jit
         def force(i, d):
-            e = d.extra
-            nx, nz = e[i, knx], e[i, knz]
-            if nx * nx + nz * nz <= n_min * n_min:
-                return 0.0, (0.0, 0.0)
-            s = sigma * e[i, kk] / d.rho[i]
-            return 0.0, (s * nx, s * nz)
+            n = vrow_from(d.extra, i, kn, like)
+            if vdot(n, n) <= n_min * n_min:
+                return 0.0, vzero(like)
+            s = sigma * d.extra[i, kk] / d.rho[i]
+            return 0.0, vscale(s, n)
 
-        f = self._fields()
         return [Contribution(normal, pair=colour_grad, finalize=store_normal, label=self.name,
-                             reads=("phase", "mass", "rho"), writes=f[:2]),
+                             reads=("phase", "mass", "rho"), writes=f[:-1]),
                 Contribution(curvature, pair=div_terms, finalize=store_curvature, label=self.name,
-                             reads=("phase", "mass", "rho") + f[:2], writes=f[2:]),
+                             reads=("phase", "mass", "rho") + f[:-1], writes=f[-1:]),
                 Contribution(RATES, particle=force, label=self.name, reads=f + ("rho",), writes=("acc",))]
 
     def reference_np(self, pos, rho, mass, phase, kind, grad_np, h, dim=2):
-        """(n (n, 2), kappa (n,), acceleration (n, 2)) for every particle, all pairs in numpy (tests)."""
+        """(n (n, dim), kappa (n,), acceleration (n, dim)) for every particle, all pairs in numpy (tests)."""
         a, b = self.phases
         r = pos[:, None, :] - pos[None, :, :]
         r2 = (r ** 2).sum(-1)

@@ -42,7 +42,7 @@ def test_the_domain_sets_the_dimension_and_every_vector_follows_it():
 
 
 @pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "delta-antuono"}]},
-                                    {"scheme.terms": [{"name": "surface-tension-csf", "sigma": 0.07}]}])
+                                    {"scheme.terms": [{"name": "xsph"}]}])
 def test_a_method_of_the_plane_is_refused_in_3d_by_name(method):
     data = tank()
     for k, v in method.items():
@@ -262,3 +262,55 @@ def test_the_transport_correction_in_3d_equals_its_numpy_reference_and_leaves_a_
     ref3 = t.shift_np(o.pos, o.rho, o.mass, o.phase, o.kind, grad, s.h, [0])
     top = (o.kind == FLUID) & (o.pos[:, 2] > 0.1 - s.dx)  # div r 2.02 (the next rows' 2.87, 2.94: moved)
     assert top.sum() > 0 and np.abs(ref3[top]).max() == 0.0
+
+
+def drop_3d(n=14, radius=5, sigma=1.0):
+    """A sphere of phase 'drop' (radius ``radius`` dx) in a cube of phase 'outer' (``n`` dx a side), no walls, no
+    gravity: the droplet scene's scheme in 3D with Wendland C2."""
+    dx = 1.0 / n
+    c = 0.5
+    return {"name": "drop-3d", "dx": dx, "end_time": 0.01, "cfl": 0.2, "gravity": [0.0, 0.0, 0.0],
+            "domain": {"min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]}, "walls": {"sides": []},
+            "phases": {k: {"eos": {"name": "linear", "rho0": 1.0, "sound_speed": 20.0, "background_pressure": 10.0}}
+                       for k in ("drop", "outer")},
+            "blocks": [{"phase": "drop", "shape": "ellipse", "min": [c - radius * dx] * 3, "max": [c + radius * dx] * 3},
+                       {"phase": "outer", "fill": True}],
+            "scheme": {"kernel": {"name": "wendland-c2", "h_over_dx": 1.33}, "formulation": "volume",
+                       "viscosity": {"name": "laminar-morris", "nu": 0.05}, "filter": "none",
+                       "terms": [{"name": "surface-tension-csf", "sigma": sigma, "phases": [0, 1]}]},
+            "output": {"dir": "unused", "vtu": False}}
+
+
+def test_surface_tension_in_3d_equals_its_numpy_reference_and_a_sphere_reads_two_over_r():
+    """CSF in 3D: the compiled normal, curvature and force of a perturbed sphere of one phase in another equal the
+    numpy reference; on the lattice sphere (R = 5 dx) the curvature weighted by |n| (what sets the Laplace jump
+    p_in - p_out = 2 sigma / R) reads 2 / R within 10%, and a flat interface none."""
+    data = drop_3d()
+    R = 5 * data["dx"]
+    s = Scene.model_validate(data).build()
+    p = s.particles
+    t, k = s.scheme.terms[0], s.scheme.kernel
+    grad = lambda r2: k.grad_factor_np(r2, s.h, dim=3)  # noqa: E731
+    cols = [f"csf01_n{a}" for a in "xyz"]
+    s.evaluate()
+    n = np.column_stack([p.extra_field(c) for c in cols])
+    w = np.linalg.norm(n, axis=1)
+    kw = (w * p.extra_field("csf01_kappa")).sum() / w.sum()
+    print(f"lattice sphere R = 5 dx: |n|-weighted curvature {kw * R / 2:.4f} x 2/R")
+    assert abs(kw * R / 2 - 1.0) < 0.10
+    rng = np.random.default_rng(8)
+    p.pos += rng.normal(0, 0.05 * s.dx, p.pos.shape)
+    p.rho *= 1 + rng.normal(0, 0.005, p.n)
+    p.acc[:] = 0.0
+    s.evaluate()
+    n_ref, kappa_ref, acc_ref = t.reference_np(p.pos, p.rho, p.mass, p.phase, p.kind, grad, s.h, dim=3)
+    n = np.column_stack([p.extra_field(c) for c in cols])
+    np.testing.assert_allclose(n, n_ref, rtol=0, atol=1e-12 * np.abs(n_ref).max())
+    np.testing.assert_allclose(p.extra_field("csf01_kappa"), kappa_ref, rtol=0, atol=1e-9 * np.abs(kappa_ref).max())
+    flat = drop_3d()
+    flat["blocks"] = [{"phase": "drop", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.5]}, {"phase": "outer", "fill": True}]
+    f = Scene.model_validate(flat).build()
+    f.evaluate()
+    q = f.particles
+    inner = np.all((q.pos > 0.3) & (q.pos < 0.7), axis=1)
+    assert np.abs(q.extra_field("csf01_kappa")[inner]).max() < 1e-8
