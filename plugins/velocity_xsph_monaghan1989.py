@@ -18,17 +18,17 @@ from sphkit.interfaces import Term
 from sphkit.jit import jit
 from sphkit.particles import FLUID
 from sphkit.passes import Contribution, PassSpec
+from sphkit.vec import vadd, vrow, vscale, vset_from, vsub
 
-#: the smoothed velocity (x, z), the positions' rate
+#: the smoothed velocity (x, z), the positions' rate; in 3D (x, y, z)
 FIELDS = ("xsph_u", "xsph_w")
+FIELDS_3D = ("xsph_u", "xsph_v", "xsph_w")
 XSPH = PassSpec("xsph", "pair", targets=(FLUID,), sources=(FLUID,), stage="post-rates", symmetric=True,
                 gradient=False, timer="rates")
 
 
 class XSPHMonaghan1989(Term):
     """Positions advanced with the XSPH velocity, v + eps sum_j m_j / rho_ij (v_j - v_i) W_ij."""
-
-    dims = (2,)  # its extra fields and sums are the (x, z) plane's
 
     name = "xsph"
     reference = "Monaghan 1989, J Comput Phys 82, 1-15 (XSPH)"
@@ -38,34 +38,31 @@ class XSPHMonaghan1989(Term):
     same_phase: bool = Field(True, description="smooth over neighbours of the particle's own phase only")
 
     def extra_fields(self, dim=2):
-        return FIELDS
+        return FIELDS if dim == 2 else FIELDS_3D
 
-    def integrates(self):
-        return {"pos": FIELDS}
+    def integrates(self, dim=2):
+        return {"pos": self.extra_fields(dim)}
 
     def make(self, ctx):
         w = ctx.w
         eps = float(self.eps)
-        ku, kw = (ctx.field_index(f) for f in FIELDS)
+        fields = self.extra_fields(ctx.dim)
+        ku = ctx.field_index(fields[0])  # the velocity in dim contiguous columns
 
         @jit
         def pair(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             f = 2.0 * d.mass[j] / (d.rho[i] + d.rho[j]) * w(r)
-            return f * (d.vel[j, 0] - d.vel[i, 0]), (f * (d.vel[j, 1] - d.vel[i, 1]), 0.0)
+            return 0.0, vscale(f, vsub(vrow(d.vel, j, rv), vrow(d.vel, i, rv)))
 
         @jit
         def finalize(i, s0, sv, d):
-            s1, s2 = sv
-            d.extra[i, ku] = d.vel[i, 0] + eps * s0
-            d.extra[i, kw] = d.vel[i, 1] + eps * s1
+            vset_from(d.extra, i, ku, vadd(vrow(d.vel, i, sv), vscale(eps, sv)))
 
         return [Contribution(XSPH, pair=pair, finalize=finalize, pairs="same-phase" if self.same_phase else "all",
-                             label=self.name, reads=("vel", "rho", "mass"), writes=FIELDS)]
+                             label=self.name, reads=("vel", "rho", "mass"), writes=fields)]
 
     def velocity_np(self, pos, vel, rho, mass, phase, kind, w_np):
-        """The XSPH velocity (n, 2) of every fluid particle, in numpy over all pairs (tests); zero elsewhere."""
+        """The XSPH velocity (n, dim) of every fluid particle, in numpy over all pairs (tests); zero elsewhere."""
         r = np.sqrt(((pos[:, None, :] - pos[None, :, :]) ** 2).sum(-1))
         fl = kind == FLUID
         pair = fl[:, None] & fl[None, :] & ~np.eye(len(pos), dtype=bool)

@@ -321,8 +321,8 @@ class SchemePart(Method):
         columns of ``d.extra``; their column comes from ``ctx.field_index(name)``)."""
         return ()
 
-    def integrates(self) -> dict:
-        """The fields this part has the integrator advance, ``{field: rate}``: a field is ``pos``, ``vel`` or
+    def integrates(self, dim: int = 2) -> dict:
+        """The fields this part has the integrator advance in a ``dim``-D scene, ``{field: rate}``: a field is ``pos``, ``vel`` or
         ``rho`` (the part then gives its rate in place of the default: ``vel``, ``acc``, ``drho``), or one or more
         of the part's extra fields (a tuple: a vector); its rate names extra fields of the part, one per column
         of the field, declared consecutively. The rate is what the part's passes write in each evaluation."""

@@ -97,12 +97,12 @@ class Scheme:
                 names.append(n)
         return tuple(names)
 
-    def integrated(self, bodies=()) -> dict:
+    def integrated(self, bodies=(), dim: int = 2) -> dict:
         """``{field: rate}`` of every field a part of the scheme has the integrator advance
         (:meth:`~sphkit.interfaces.SchemePart.integrates`); a field given a rate by two parts is refused."""
         out, owner = {}, {}
         for part in self.parts(bodies):
-            for name, rate in part.integrates().items():
+            for name, rate in part.integrates(dim).items():
                 key = name if isinstance(name, str) else tuple(name)
                 if key in out:
                     raise ValueError(f"{part.name!r} and {owner[key]!r} both give the rate of the integrated field "
@@ -156,7 +156,8 @@ class Scheme:
             contributions = [c for part in parts for c in part.make(ctx)]
             from .passes import STATE
 
-            integrated = [f for name in self.integrated(bodies) for f in ((name,) if isinstance(name, str) else name)]
+            integrated = [f for name in self.integrated(bodies, ctx.dim)
+                          for f in ((name,) if isinstance(name, str) else name)]
             hit = _CACHE[key] = (build_passes(contributions, ctx, state=STATE + tuple(integrated)), ctx)
         return hit
 

@@ -179,7 +179,7 @@ class Solver:
             lo, hi = (np.asarray(b, float) for b in ctx.box)
         self.box = (np.asarray(lo, float), np.asarray(hi, float))
         self.grid = CellGrid(self.box[0], self.box[1], ctx.radius, particles.n)
-        self.fields = _integrated_fields(particles, scheme.integrated(bodies), ctx)
+        self.fields = _integrated_fields(particles, scheme.integrated(bodies, particles.dim), ctx)
         for b in self.bodies:
             self.fields.extend(b.fields())
         self._loads = np.zeros((max(len(self.bodies), 1), 3 if particles.dim == 2 else 6))

@@ -41,8 +41,7 @@ def test_the_domain_sets_the_dimension_and_every_vector_follows_it():
         Scene.model_validate(two_d)
 
 
-@pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "delta-antuono"}]},
-                                    {"scheme.terms": [{"name": "xsph"}]}])
+@pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "delta-antuono"}]}])
 def test_a_method_of_the_plane_is_refused_in_3d_by_name(method):
     data = tank()
     for k, v in method.items():
@@ -314,3 +313,18 @@ def test_surface_tension_in_3d_equals_its_numpy_reference_and_a_sphere_reads_two
     q = f.particles
     inner = np.all((q.pos > 0.3) & (q.pos < 0.7), axis=1)
     assert np.abs(q.extra_field("csf01_kappa")[inner]).max() < 1e-8
+
+
+def test_xsph_in_3d_equals_its_numpy_reference_and_moves_the_positions():
+    """XSPH in 3D: the smoothed velocity (three extra fields) equals its numpy reference, and it is the positions'
+    rate (the integrator reads the extra columns, not the velocity)."""
+    s, p, fl = _perturbed(tank(terms=[{"name": "xsph", "eps": 0.5}]), seed=9)
+    s.evaluate()
+    term = s.scheme.terms[0]
+    want = term.velocity_np(p.pos, p.vel, p.rho, p.mass, p.phase, p.kind, lambda r: s.scheme.kernel.w_np(r, s.h, dim=3))
+    got = np.column_stack([p.extra_field(f"xsph_{c}") for c in "uvw"])
+    scale = np.abs(want[fl]).max()
+    assert np.abs(got[fl] - want[fl]).max() <= 1e-12 * scale
+    assert np.abs(got[fl] - p.vel[fl]).max() > 1e-3 * scale
+    pos_field = next(f for f in s.fields if f.name == "pos")
+    assert pos_field.rate.shape == (p.n, 3) and np.shares_memory(pos_field.rate, p.extra)
