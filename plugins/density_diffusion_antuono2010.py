@@ -25,10 +25,14 @@ from pydantic import Field
 from sphkit.jit import jit
 from sphkit.particles import BODY, FLUID, WALL
 from sphkit.passes import RATES, Contribution, PassSpec
+from sphkit.vec import vaccumulate_from, vadd, vcomponents, vdot, vrow_from, vscale, vzero
 
 from .density_diffusion_molteni2009 import DensityDiffusion
 
 FIELDS = ("delta_Linv_xx", "delta_Linv_xz", "delta_Linv_zz", "delta_grad_x", "delta_grad_z")
+#: in 3D: the six entries of the symmetric L_i^-1 (the moments' sums before the inversion), the gradient's three
+FIELDS_3D = ("delta_Linv_xx", "delta_Linv_xy", "delta_Linv_xz", "delta_Linv_yy", "delta_Linv_yz", "delta_Linv_zz",
+             "delta_grad_x", "delta_grad_y", "delta_grad_z")
 
 
 def _pre_passes(walls):
@@ -41,8 +45,6 @@ def _pre_passes(walls):
 class DensityDiffusionAntuono2010(DensityDiffusion):
     """delta-SPH: density diffusion that leaves a hydrostatic field alone."""
 
-    dims = (2,)  # its extra fields and sums are the (x, z) plane's
-
     name = "delta-antuono"
     reference = "Antuono et al. 2010, Comput Phys Commun 181; Marrone et al. 2011 (delta = 0.1); Hammani et al. 2020"
     min_det: float = Field(1e-2, gt=0.0, lt=1.0, description="below this det L_i (a full stencil: ~1) the density "
@@ -51,21 +53,25 @@ class DensityDiffusionAntuono2010(DensityDiffusion):
                                            "every sum; false: fluid neighbours only")
 
     def extra_fields(self, dim=2):
-        return FIELDS
+        return FIELDS if dim == 2 else FIELDS_3D
 
     def make_pair(self, h):
-        """The rates-pass pair term given both particles' renormalised gradients (gix, giz), (gjx, gjz)."""
+        """The rates-pass pair term given both particles' renormalised gradients g_i, g_j."""
         dh = float(self.delta) * float(h)
 
         @jit
-        def diffusion(c_i, rho_i, rho_j, m_j, rx, rz, r2, gwx, gwz, gix, giz, gjx, gjz):
-            psi_gw = -2.0 * (rho_j - rho_i) * (rx * gwx + rz * gwz) / r2 - ((gix + gjx) * gwx + (giz + gjz) * gwz)
+        def diffusion(c_i, rho_i, rho_j, m_j, rv, r2, gw, gi, gj):  # vectors of the scene's dimension
+            psi_gw = -2.0 * (rho_j - rho_i) * vdot(rv, gw) / r2 - vdot(vadd(gi, gj), gw)
             return dh * c_i * psi_gw * (m_j / rho_j)
 
         return diffusion
 
     def make(self, ctx):
-        kxx, kxz, kzz, kgx, kgz = (ctx.field_index(n) for n in FIELDS)
+        dim = int(ctx.dim)
+        three = dim == 3  # a compile-time constant: the 2D code is the plane's
+        fields = self.extra_fields(dim)
+        nl = len(fields) - dim  # L^-1's entries, then the gradient's dim
+        kl, kg = ctx.field_index(fields[0]), ctx.field_index(fields[nl])
         walls = bool(self.walls)
         clear, sums = _pre_passes(walls)
         min_det = float(self.min_det)
@@ -73,70 +79,102 @@ class DensityDiffusionAntuono2010(DensityDiffusion):
 
         @jit
         def zero(i, d):
-            d.extra[i, kgx] = 0.0
-            d.extra[i, kgz] = 0.0
+            for k in range(dim):
+                d.extra[i, kg + k] = 0.0
+            if three:  # the moments are summed into L's fields
+                for k in range(nl):
+                    d.extra[i, kl + k] = 0.0
 
         @jit
         def moments(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             v = d.mass[j] / d.rho[j]
-            s = (d.rho[j] - d.rho[i]) * v  # the raw gradient, into i's own fields (race-free in either loop)
+            s = (d.rho[j] - d.rho[i]) * v  # the raw gradient, into i's own fields (race-free: a gathering pass)
             e = d.extra
-            e[i, kgx] += s * gwx
-            e[i, kgz] += s * gwz
+            vaccumulate_from(e, i, kg, vscale(s, gw))
             # (x_j - x_i) (x) grad_i W_ij V_j, symmetric for a radial kernel
-            return -rx * gwx * v, (-0.5 * (rx * gwz + rz * gwx) * v, -rz * gwz * v)
+            if three:
+                rx, ry, rz = rv
+                gx, gy, gz = gw
+                e[i, kl] += -rx * gx * v
+                e[i, kl + 1] += -0.5 * (rx * gy + ry * gx) * v
+                e[i, kl + 2] += -0.5 * (rx * gz + rz * gx) * v
+                e[i, kl + 3] += -ry * gy * v
+                e[i, kl + 4] += -0.5 * (ry * gz + rz * gy) * v
+                e[i, kl + 5] += -rz * gz * v
+                return 0.0, vzero(rv)
+            rx, rz = rv[0], rv[-1]
+            gwx, gwz = gw[0], gw[-1]
+            return -rx * gwx * v, vcomponents(-0.5 * (rx * gwz + rz * gwx) * v, 0.0, -rz * gwz * v, rv)
 
         @jit
         def renormalise(i, a, bc, d):
-            b, c = bc
-            det = a * c - b * b
             e = d.extra
+            if three:
+                lxx, lxy, lxz, lyy, lyz, lzz = (e[i, kl], e[i, kl + 1], e[i, kl + 2], e[i, kl + 3], e[i, kl + 4],
+                                                e[i, kl + 5])
+                cxx = lyy * lzz - lyz * lyz  # the cofactors of the symmetric L
+                cxy = lxz * lyz - lxy * lzz
+                cxz = lxy * lyz - lxz * lyy
+                det = lxx * cxx + lxy * cxy + lxz * cxz
+                if det > min_det:
+                    ixx, ixy, ixz = cxx / det, cxy / det, cxz / det
+                    iyy = (lxx * lzz - lxz * lxz) / det
+                    iyz = (lxy * lxz - lxx * lyz) / det
+                    izz = (lxx * lyy - lxy * lxy) / det
+                else:
+                    ixx, ixy, ixz, iyy, iyz, izz = 1.0, 0.0, 0.0, 1.0, 0.0, 1.0
+                e[i, kl], e[i, kl + 1], e[i, kl + 2] = ixx, ixy, ixz
+                e[i, kl + 3], e[i, kl + 4], e[i, kl + 5] = iyy, iyz, izz
+                gx, gy, gz = e[i, kg], e[i, kg + 1], e[i, kg + 2]
+                e[i, kg] = ixx * gx + ixy * gy + ixz * gz
+                e[i, kg + 1] = ixy * gx + iyy * gy + iyz * gz
+                e[i, kg + 2] = ixz * gx + iyz * gy + izz * gz
+                return
+            b, c = bc[0], bc[-1]
+            det = a * c - b * b
             if det > min_det:
                 lxx, lxz, lzz = c / det, -b / det, a / det
             else:
                 lxx, lxz, lzz = 1.0, 0.0, 1.0
-            e[i, kxx] = lxx
-            e[i, kxz] = lxz
-            e[i, kzz] = lzz
-            gx = e[i, kgx]
-            gz = e[i, kgz]
-            e[i, kgx] = lxx * gx + lxz * gz
-            e[i, kgz] = lxz * gx + lzz * gz
+            e[i, kl] = lxx
+            e[i, kl + 1] = lxz
+            e[i, kl + 2] = lzz
+            gx = e[i, kg]
+            gz = e[i, kg + 1]
+            e[i, kg] = lxx * gx + lxz * gz
+            e[i, kg + 1] = lxz * gx + lzz * gz
 
         @jit
         def term(i, j, rv, r, r2, gw, d):
-            rx, rz = rv  # 2D only (the method refuses a 3D scene)
-            gwx, gwz = gw
             e = d.extra
+            gi = vrow_from(e, i, kg, rv)
             if walls and d.kind[j] != FLUID:  # a wall particle has no gradient of its own: i's stands in
-                return diffusion(d.c[i], d.rho[i], d.rho[j], d.mass[j], rx, rz, r2, gwx, gwz,
-                                 e[i, kgx], e[i, kgz], e[i, kgx], e[i, kgz]), (0.0, 0.0)
-            return diffusion(d.c[i], d.rho[i], d.rho[j], d.mass[j], rx, rz, r2, gwx, gwz,
-                             e[i, kgx], e[i, kgz], e[j, kgx], e[j, kgz]), (0.0, 0.0)
+                return diffusion(d.c[i], d.rho[i], d.rho[j], d.mass[j], rv, r2, gw, gi, gi), vzero(rv)
+            return diffusion(d.c[i], d.rho[i], d.rho[j], d.mass[j], rv, r2, gw, gi, vrow_from(e, j, kg, rv)), vzero(rv)
 
         n = self.name
         src = None if walls else (FLUID,)
-        return [Contribution(clear, particle=zero, label=n, writes=FIELDS[3:]),
+        return [Contribution(clear, particle=zero, label=n, writes=fields[nl:] + (fields[:nl] if three else ())),
                 Contribution(sums, pair=moments, finalize=renormalise, pairs="same-phase", label=n,
-                             reads=("mass", "rho"), writes=FIELDS[:3], updates=FIELDS[3:]),
+                             reads=("mass", "rho"), writes=() if three else fields[:nl],
+                             updates=(fields if three else fields[nl:])),
                 # a wall neighbour's gradient is i's own: the gradients read are the fluid's
                 # cost: the delta-SPH rates pass 22.7 ms/step against the paper's ~17 (h_w/dx = 40, 1 thread;
                 # docs/performance.md, "delta-SPH"): a third of a rates pass more
                 Contribution(RATES, pair=term, sources=src, pairs="same-phase", label=n,
-                             reads=("rho", "mass", "c") + FIELDS[3:], writes=("drho",), read_sources=(FLUID,),
+                             reads=("rho", "mass", "c") + fields[nl:], writes=("drho",), read_sources=(FLUID,),
                              cost=0.34)]
 
     def reference_np(self, pos, rho, mass, c, phase, kind, grad_np, h):
-        """(drho/dt of the term, renormalised gradient (n, 2)) for every particle, all pairs in numpy (tests)."""
+        """(drho/dt of the term, renormalised gradient (n, dim)) for every particle, all pairs in numpy (tests)."""
         r, r2, ok, gw = self.pairs_np(pos, phase, kind, grad_np, self.walls)
         V = (mass / rho)[None, :]
         L = np.einsum("ija,ijb->iab", -r * (V * ok)[..., None], gw)
         L = 0.5 * (L + L.transpose(0, 2, 1))
         det = np.linalg.det(L)
+        eye = np.eye(pos.shape[1])
         Linv = np.where((det > self.min_det)[:, None, None], np.linalg.inv(np.where(
-            (det > self.min_det)[:, None, None], L, np.eye(2))), np.eye(2))
+            (det > self.min_det)[:, None, None], L, eye)), eye)
         raw = (((rho[None, :] - rho[:, None]) * V * ok)[..., None] * gw).sum(1)
         grad = np.einsum("iab,ib->ia", Linv, raw)
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -41,7 +41,7 @@ def test_the_domain_sets_the_dimension_and_every_vector_follows_it():
         Scene.model_validate(two_d)
 
 
-@pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "delta-antuono"}]}])
+@pytest.mark.parametrize("method", [{"scheme.terms": [{"name": "contact-spring-dashpot", "stiffness": 1e4}]}])
 def test_a_method_of_the_plane_is_refused_in_3d_by_name(method):
     data = tank()
     for k, v in method.items():
@@ -328,3 +328,38 @@ def test_xsph_in_3d_equals_its_numpy_reference_and_moves_the_positions():
     assert np.abs(got[fl] - p.vel[fl]).max() > 1e-3 * scale
     pos_field = next(f for f in s.fields if f.name == "pos")
     assert pos_field.rate.shape == (p.n, 3) and np.shares_memory(pos_field.rate, p.extra)
+
+
+@pytest.mark.parametrize("walls", [False, True])
+def test_delta_sph_antuono_in_3d_equals_its_numpy_reference_and_leaves_a_linear_density_alone(walls):
+    """Antuono's renormalised delta-SPH in 3D (L_i a 3 x 3 matrix): the term's drho/dt and the renormalised
+    gradient equal the numpy reference; a linear density field (the hydrostatic one) gives no diffusion, also at
+    the free surface and the walls (fluid neighbours only)."""
+    out = []
+    for terms in ([], [{"name": "delta-antuono", "walls": walls}]):
+        s, p, fl = _perturbed(tank(terms=terms), seed=10)
+        s.evaluate()
+        out.append(s)
+    base, s = out
+    p = s.particles
+    fl = p.kind == FLUID
+    t, k = s.scheme.terms[0], s.scheme.kernel
+    grad = lambda r2: k.grad_factor_np(r2, s.h, dim=3)  # noqa: E731
+    drho, g = t.reference_np(p.pos, p.rho, p.mass, p.c, p.phase, p.kind, grad, s.h)
+    got = p.drho - base.particles.drho
+    np.testing.assert_allclose(got[fl], drho[fl], rtol=0, atol=1e-9 * np.abs(drho[fl]).max())
+    cg = np.column_stack([p.extra_field(f"delta_grad_{a}") for a in "xyz"])
+    np.testing.assert_allclose(cg[fl], g[fl], rtol=0, atol=1e-9 * np.abs(g[fl]).max())
+    if walls:  # the walls' density is the boundary model's, not the linear field's
+        return
+    lin = []
+    for terms in ([], [{"name": "delta-antuono"}]):  # the compiled term on a linear density field
+        sl = Scene.model_validate(tank(terms=terms)).build()
+        q = sl.particles
+        q.rho[:] = 1000.0 * (1.0 + 0.01 * (q.pos @ np.array([0.3, -0.2, 0.5])))
+        sl.evaluate()
+        lin.append(q.drho.copy())
+    fq = sl.particles.kind == FLUID
+    print(f"linear density: largest delta term {np.abs(lin[1] - lin[0])[fq].max():.3g} against the perturbed "
+          f"state's {np.abs(drho[fl]).max():.3g}")
+    assert np.abs(lin[1] - lin[0])[fq].max() < 1e-6 * np.abs(drho[fl]).max()
