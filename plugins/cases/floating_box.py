@@ -27,6 +27,15 @@ from sphkit.output import atomic_savefig, atomic_write_text
 #: the tank (x, y), the still water depth, the cube's edge [m], the densities [kg/m^3]
 TANK, DEPTH, EDGE, RHO_W, RHO_B = 0.4, 0.2, 0.12, 1000.0, 500.0
 TARGET = 0.01
+#: the scheme of ``quickstart-3d`` with Adami's dummy walls (``adami``), and the Riemann scheme with mirrored walls
+#: whose hydrostatic head acts both ways (``riemann``: Zhang et al. 2017's walls with ``wall_head = "full"``, the
+#: setting for floating bodies; no artificial viscosity or filter, as the dam break's ``multi-riemann``)
+VARIANTS = {"adami": {},
+            "riemann": {"scheme.formulation": {"name": "riemann", "wall_head": "full"},
+                        "scheme.boundary": {"name": "mirror", "layers": 3}, "scheme.viscosity": "none",
+                        "scheme.filter": "none",
+                        "phases.water.eos": {"name": "linear", "rho0": RHO_W,
+                                             "sound_speed": float(10 * np.sqrt(9.81 * DEPTH))}}}
 #: every edge of the scene (the tank, the depth, the cube's faces) lies on this grid [m]: dx divides it
 GRID = 0.02
 
@@ -40,7 +49,7 @@ def z_equilibrium() -> float:
     return DEPTH - draft() + EDGE / 2
 
 
-def scene_for(dx, out, end_time=2.0, overrides=None):
+def scene_for(dx, out, end_time=2.0, overrides=None, variant="adami"):
     """The scene: the scheme of ``quickstart-3d`` (Wendland C2 h = 1.33 dx, the volume formulation, free-slip
     artificial viscosity alpha = 0.05, Adami walls, MLS every 20 steps, the predictor-corrector), c0 = 10 sqrt(g H)."""
     from sphkit.scene import Scene, apply_override
@@ -65,13 +74,13 @@ def scene_for(dx, out, end_time=2.0, overrides=None):
                     "size": [EDGE, EDGE, EDGE], "mass": mass}],
         "output": {"dir": str(out), "every": 0.25, "vtu": False, "probe_every": 0.002, "checkpoint_minutes": 10.0},
     }
-    for k, v in (overrides or {}).items():
+    for k, v in {**VARIANTS[variant], **(overrides or {})}.items():
         apply_override(data, k, v)
     return Scene.model_validate(data)
 
 
-def run_dir(out, dx) -> Path:
-    return Path(out) / f"dx{dx:g}"
+def run_dir(out, dx, variant="adami") -> Path:
+    return Path(out) / (f"dx{dx:g}" if variant == "adami" else f"{variant}-dx{dx:g}")
 
 
 def read_body(d: Path):
@@ -100,9 +109,10 @@ def chart(out: Path, runs: dict):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    for dx, d in sorted(runs.items()):
+    for (v, dx), d in sorted(runs.items()):
         t, z, _ = read_body(d)
-        ax.plot(t, (z - z_equilibrium()) / draft(), lw=0.9, label=f"sphkit dx = {dx:g} m ({EDGE / dx:.0f} across)")
+        ax.plot(t, (z - z_equilibrium()) / draft(), lw=0.9,
+                label=f"sphkit {v} dx = {dx:g} m ({EDGE / dx:.0f} across)")
     ax.axhline(0.0, color="k", lw=0.8, label="Archimedes")
     for s in (-TARGET, TARGET):
         ax.axhline(s, color="k", lw=0.5, ls=":")
@@ -113,36 +123,39 @@ def chart(out: Path, runs: dict):
     plt.close(fig)
 
 
-def validate(dxs, out="out/validate-floating-box", end_time=2.0, progress=True, dry_run=False, overrides=None):
+def validate(dxs, out="out/validate-floating-box", end_time=2.0, progress=True, dry_run=False, overrides=None,
+             variants=("adami",)):
     from sphkit.cost import estimate_seconds
     from sphkit.runner import run_scene
 
     out = Path(out)
     plan = []
-    for dx in dxs:
-        scene = scene_for(dx, run_dir(out, dx), end_time, overrides)
-        n, steps = scene.cost()
-        plan.append((dx, scene))
-        print(f"plan: dx = {dx:g} m ({EDGE / dx:.0f} particles across the cube, draft {draft() / dx:.1f} dx): {n} "
-              f"particles x {steps} steps = {n * steps:.3g} particle-steps, ~{scene.neighbours():.0f} neighbours "
-              f"each; ~{estimate_seconds(n, steps, scene.cost_factor()) / 60:.0f} min on the 2-core reference machine")
+    for v in variants:
+        for dx in dxs:
+            scene = scene_for(dx, run_dir(out, dx, v), end_time, overrides, v)
+            n, steps = scene.cost()
+            plan.append((v, dx, scene))
+            print(f"plan: {v} dx = {dx:g} m ({EDGE / dx:.0f} particles across the cube, draft {draft() / dx:.1f} "
+                  f"dx): {n} particles x {steps} steps = {n * steps:.3g} particle-steps, ~{scene.neighbours():.0f} neighbours "
+                  f"each; ~{estimate_seconds(n, steps, scene.cost_factor()) / 60:.0f} min on the 2-core reference "
+                  f"machine")
     if dry_run:
         return None
     runs, table = {}, []
-    for dx, scene in plan:
-        d = run_dir(out, dx)
+    for v, dx, scene in plan:
+        d = run_dir(out, dx, v)
         summary = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
         if not (summary.get("ok") and summary.get("time", 0.0) >= scene.end_time - 1e-9):
             summary = run_scene(scene, progress=progress, resume=(d / "checkpoint.npz").exists())
-        runs[dx] = d
-        table.append({"dx": dx, "particles": summary.get("particles"), "steps": summary.get("steps"),
+        runs[(v, dx)] = d
+        table.append({"variant": v, "dx": dx, "particles": summary.get("particles"), "steps": summary.get("steps"),
                       "wall_s": summary.get("wall_s_total"),
                       "particle_steps_per_s": summary.get("particle_steps_per_s_total"), **metrics(d)})
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "metrics.json", json.dumps(table, indent=1))
     chart(out, runs)
     for m in table:
-        print(f"dx = {m['dx']:g} m: draft {1e3 * m['draft_m']:.2f} mm against Archimedes' "
+        print(f"{m['variant']} dx = {m['dx']:g} m: draft {1e3 * m['draft_m']:.2f} mm against Archimedes' "
               f"{1e3 * m['draft_archimedes_m']:.2f} mm ({100 * m['draft_err']:+.2f}%, target {100 * TARGET:.0f}%), "
               f"heave amplitude {1e3 * m['heave_amplitude_m']:.2f} mm over t {m['window_s'][0]:.2f}-"
               f"{m['window_s'][1]:.2f} s; fluid force at t = 0 {m['Fz_over_weight_t0']:.3f} of the weight")
@@ -156,8 +169,8 @@ class FloatingBox(Case):
     name = "floating-box"
     reference = "Archimedes' principle: the draft of a cube of half water's density (rigid-3d)"
     summary = "3D floating cube (six degrees of freedom): its equilibrium draft against Archimedes'"
-    variants = ("3d",)
-    default_variants = ("3d",)
+    variants = tuple(VARIANTS)
+    default_variants = ("adami",)
     default_out = "out/validate-floating-box"
 
     def add_arguments(self, parser):
@@ -167,5 +180,5 @@ class FloatingBox(Case):
 
     def validate(self, args, variants, overrides):
         validate(args.dx, out=args.out, end_time=args.end_time, progress=not args.quiet, dry_run=args.dry_run,
-                 overrides=overrides)
+                 overrides=overrides, variants=variants)
         return 0

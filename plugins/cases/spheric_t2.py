@@ -38,7 +38,17 @@ GAUGES = ("H2", "H4")
 TARGETS = {"P1_onset_err_s": 0.02, "P1_peak_err": 0.20, "H4_rms_m": 0.03}
 #: the scheme of the scene (``wcsph``), and delta-SPH density diffusion (Molteni & Colagrossi 2009, delta = 0.1 as
 #: Marrone et al. 2011) in place of the MLS filter, which damps the acoustic waves of the impact
-VARIANTS = {"wcsph": {}, "delta": {"scheme.filter": "none", "scheme.terms": [{"name": "delta-molteni"}]}}
+#: ``riemann``: air over the water and under the front, the two-phase scheme of the 2D dam break's
+#: ``multi-riemann`` (Rezavand et al. 2020: Riemann-SPH with mirrored walls, no artificial viscosity or filter, the
+#: transport correction on both phases, one sound speed 10 sqrt(g H) for both phases)
+VARIANTS = {"wcsph": {}, "delta": {"scheme.filter": "none", "scheme.terms": [{"name": "delta-molteni"}]},
+            "riemann": {"scheme.formulation": {"name": "riemann"}, "scheme.boundary": {"name": "mirror", "layers": 3},
+                        "scheme.viscosity": "none", "scheme.filter": "none",
+                        "scheme.terms": [{"name": "transport-correction", "phases": [0, 1]}],
+                        "phases.water.eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 23.23},
+                        "phases.air": {"eos": {"name": "linear", "rho0": 1.29, "sound_speed": 23.23}},
+                        "blocks": [{"phase": "water", "min": [1.992, 0.0, 0.0], "max": [3.22, 1.0, 0.55]},
+                                   {"phase": "air", "fill": True}]}}
 
 
 def scene_for(dx, out, overrides=None, variant="wcsph"):

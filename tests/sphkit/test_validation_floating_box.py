@@ -53,5 +53,5 @@ def test_the_dry_run_prints_the_cost_and_runs_nothing(tmp_path):
     out = subprocess.run([sys.executable, "-m", "sphkit.cli", "validate", "floating-box", "--dx", "0.02", "0.01",
                           "--dry-run", "--out", str(tmp_path / "v")], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.count("plan: dx =") == 2 and "particle-steps" in out.stdout
+    assert out.stdout.count("plan: adami dx =") == 2 and "particle-steps" in out.stdout
     assert not (tmp_path / "v").exists()
