@@ -139,7 +139,7 @@ class CellGrid:
         self.inv = 1.0 / size
         nc = self.ncx * self.ncy * self.ncz
         self.start = np.zeros(nc + 1, np.int64)
-        self.kstart = np.zeros((nc + 1, NKINDS), np.int64)
+        self.kstart = np.zeros((nc + 1, NKINDS), np.int32)  # counts: half the bytes of int64
         self.cursor = np.zeros(nc, np.int64)
         self.resize(n)
 
