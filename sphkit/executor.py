@@ -29,8 +29,7 @@ import numpy as np
 from numba import prange
 
 from .jit import jit, pjit
-from .neighbors import NKINDS
-from .particles import BODY, FLUID, WALL
+from .particles import BODY, FLUID, NKINDS, WALL
 from .vec import vaccumulate_from, vadd, vcomponents, vneg, vzero
 
 

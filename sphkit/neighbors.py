@@ -15,11 +15,11 @@ from collections import namedtuple
 import numpy as np
 
 from .jit import jit
+from .particles import NKINDS
 
 GridData = namedtuple("GridData", ["start", "order", "cell", "x0", "z0", "inv", "ncx", "ncz", "r2max", "reach", "y0",
                                    "ncy", "kstart"])
-#: the particle kinds a grid counts per cell (FLUID, WALL, BODY: sphkit.particles)
-NKINDS = 3
+
 
 _k = {}
 

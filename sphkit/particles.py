@@ -7,6 +7,8 @@ from collections import namedtuple
 import numpy as np
 
 FLUID, WALL, BODY = 0, 1, 2
+#: the number of particle kinds (the grid counts each per cell)
+NKINDS = 3
 KIND_NAMES = {FLUID: "fluid", WALL: "wall", BODY: "body"}
 
 #: The arrays handed to every compiled pass (a numba-friendly namedtuple).
