@@ -48,7 +48,9 @@ VARIANTS = {"wcsph": {}, "delta": {"scheme.filter": "none", "scheme.terms": [{"n
                         "phases.water.eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 23.23},
                         "phases.air": {"eos": {"name": "linear", "rho0": 1.29, "sound_speed": 23.23}},
                         "blocks": [{"phase": "water", "min": [1.992, 0.0, 0.0], "max": [3.22, 1.0, 0.55]},
-                                   {"phase": "air", "fill": True}]}}
+                                   {"phase": "air", "fill": True}],
+                        # one sound speed: air under the front compresses by p / (rho_a c^2), as multi-riemann's
+                        "checks.density_bounds": [0.2, 5.0]}}
 
 
 def scene_for(dx, out, overrides=None, variant="wcsph"):
