@@ -19,6 +19,12 @@ branching form saves the buffer's stores and loads; in a developed flow the test
 candidate and the buffered form avoids the mispredictions (docs/performance.md measures both,
 ``python -m benchmarks.developed_flow``). ``scheme.loop = "auto"`` lets the run time both on its own
 particles and keep the faster (:class:`sphkit.passes.LoopChoice`).
+
+Both loops read the grid's count of each particle kind per cell (``kstart``) and do not scan a row of cells that
+holds none of the kinds a particle's partners must have: the gathering loop's sources; in the symmetric loop, for a
+particle that is a source only (a wall particle of the rates pass), the targets. In a closed 3D tank the wall
+particles far from the water then cost a few row counts each, not a stencil scan; the sums are unchanged (the
+rows skipped hold no term).
 """
 
 from __future__ import annotations
