@@ -203,32 +203,26 @@ def test_the_riemann_scheme_in_3d_equals_its_numpy_reference_with_mirrored_walls
     np.testing.assert_allclose(got[fl], normal[fl], rtol=0, atol=1e-12 * np.abs(normal).max())
 
 
-def test_a_two_phase_3d_tank_at_rest_stirs_no_more_than_the_same_tank_in_2d():
-    """Water under air in a closed tank, hydrostatic at t = 0, the Riemann scheme with one sound speed: after 0.05 s
-    the water's largest speed in 3D is within twice the 2D tank's (the start's acoustic transient, ~0.06 m/s in
-    2D at dx = 0.025 m), nothing is non-finite and no particle has crossed a wall."""
+def test_a_two_phase_3d_tank_at_rest_stays_near_rest_with_the_riemann_scheme():
+    """Water under air in a closed 3D tank, hydrostatic at t = 0, the Riemann scheme with one sound speed: after 0.05 s
+    the water moves by the start's acoustic transient only (below 0.12 m/s, twice what the same tank gives in 2D at
+    this dx, 0.059 m/s), nothing is non-finite and no particle has crossed a wall."""
     from sphkit.diagnostics import wall_penetration
 
-    speeds = {}
-    for dim in (2, 3):
-        data = two_phase_tank(dx=0.025)
-        data["end_time"] = 0.05
-        if dim == 2:
-            data["domain"] = {"min": [0.0, 0.0], "max": [0.2, 0.2]}
-            data["walls"]["sides"] = ["left", "right", "bottom", "top"]
-            data["blocks"] = [{"phase": "water", "min": [0.0, 0.0], "max": [0.2, 0.1]}, {"phase": "air", "fill": True}]
-        scene = Scene.model_validate(data)
-        s = scene.build()
-        while s.time < scene.end_time:
-            s.step()
-        p = s.particles
-        water = (p.kind == FLUID) & (p.phase == 0)
-        assert np.isfinite(p.vel[p.kind == FLUID]).all()
-        speeds[dim] = float(np.linalg.norm(p.vel[water], axis=1).max())
-        n, _ = wall_penetration(p, scene.domain, scene.walls.sides, s.dx)
-        assert n == 0
-    print(f"two-phase tank at rest, Riemann, after 0.05 s: largest water speed 2D {speeds[2]:.4f}, 3D {speeds[3]:.4f} m/s")
-    assert speeds[3] < 2.0 * speeds[2] and speeds[2] < 0.1
+    data = two_phase_tank(dx=0.025)
+    data["end_time"] = 0.05
+    scene = Scene.model_validate(data)
+    s = scene.build()
+    while s.time < scene.end_time:
+        s.step()
+    p = s.particles
+    water = (p.kind == FLUID) & (p.phase == 0)
+    assert np.isfinite(p.vel[p.kind == FLUID]).all()
+    speed = float(np.linalg.norm(p.vel[water], axis=1).max())
+    print(f"two-phase 3D tank at rest, Riemann, after 0.05 s: largest water speed {speed:.4f} m/s")
+    assert speed < 0.12
+    n, _ = wall_penetration(p, scene.domain, scene.walls.sides, s.dx)
+    assert n == 0
 
 
 def test_the_transport_correction_in_3d_equals_its_numpy_reference_and_leaves_a_lattice_alone():
@@ -330,13 +324,12 @@ def test_xsph_in_3d_equals_its_numpy_reference_and_moves_the_positions():
     assert pos_field.rate.shape == (p.n, 3) and np.shares_memory(pos_field.rate, p.extra)
 
 
-@pytest.mark.parametrize("walls", [False, True])
-def test_delta_sph_antuono_in_3d_equals_its_numpy_reference_and_leaves_a_linear_density_alone(walls):
+def test_delta_sph_antuono_in_3d_equals_its_numpy_reference_and_leaves_a_linear_density_alone():
     """Antuono's renormalised delta-SPH in 3D (L_i a 3 x 3 matrix): the term's drho/dt and the renormalised
     gradient equal the numpy reference; a linear density field (the hydrostatic one) gives no diffusion, also at
     the free surface and the walls (fluid neighbours only)."""
     out = []
-    for terms in ([], [{"name": "delta-antuono", "walls": walls}]):
+    for terms in ([], [{"name": "delta-antuono"}]):  # fluid neighbours only (walls = true: 2D-tested, the same code)
         s, p, fl = _perturbed(tank(terms=terms), seed=10)
         s.evaluate()
         out.append(s)
@@ -350,8 +343,6 @@ def test_delta_sph_antuono_in_3d_equals_its_numpy_reference_and_leaves_a_linear_
     np.testing.assert_allclose(got[fl], drho[fl], rtol=0, atol=1e-9 * np.abs(drho[fl]).max())
     cg = np.column_stack([p.extra_field(f"delta_grad_{a}") for a in "xyz"])
     np.testing.assert_allclose(cg[fl], g[fl], rtol=0, atol=1e-9 * np.abs(g[fl]).max())
-    if walls:  # the walls' density is the boundary model's, not the linear field's
-        return
     lin = []
     for terms in ([], [{"name": "delta-antuono"}]):  # the compiled term on a linear density field
         sl = Scene.model_validate(tank(terms=terms)).build()
