@@ -8,10 +8,11 @@ runs over fluid particles of the two phases (walls and other phases take no part
               as kappa = -div n^; phi_ij = 1 where both normals are reliable, |n| > min_normal / h)
     a_i += sigma kappa_i n_i / rho_i                                          (Eq. 16, F = sigma kappa grad c)
 A drop of phase a of radius R then carries the Laplace jump p_a - p_b = sigma / R (2D; 2 sigma / R for a sphere,
-where the lattice sphere of R = 5 dx reads the |n|-weighted curvature 0.995 x 2 / R: tests/sphkit/test_three_d.py). The reliability threshold
-is low (1e-4 / h): the normalised divergence restricted to a narrower band is biased high on a circle (the
-|n|-weighted curvature of the lattice circle reads 1.051 / R at R/dx = 20 and 1.058 / R at 40 with Morris's
-0.01 / h, 1.019 and 1.023 with 1e-4 / h, where the whole colour-gradient band takes part). Two pre-passes on the
+where the lattice sphere of R = 5 dx reads the |n|-weighted curvature 0.995 x 2 / R:
+tests/sphkit/test_three_d_methods.py). The reliability threshold is low (1e-4 / h): the normalised divergence
+restricted to a narrower band is biased high on a circle (the |n|-weighted curvature of the lattice circle reads
+1.051 / R at R/dx = 20 and 1.058 / R at 40 with Morris's 0.01 / h, 1.019 and 1.023 with 1e-4 / h, where the whole
+colour-gradient band takes part). Two pre-passes on the
 pipeline (``csf-normal-a-b`` and ``csf-curvature-a-b``, the normal and the curvature kept in dim + 1 extra fields
 named after the pair, written to VTU as any extra field) and a per-particle term of the rates pass.
 """
