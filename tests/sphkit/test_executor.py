@@ -104,7 +104,7 @@ def test_auto_loop_times_both_forms_on_the_run_and_keeps_the_faster():
         LoopChoice({}, "fastest")
 
 
-@pytest.mark.parametrize("name,over", [("dam-break", {"dx": 0.05}), ("quickstart-3d", {"dx": 0.05})])
+@pytest.mark.parametrize("name,over", [("dam-break", {"dx": 0.05})])  # 3D: the 3D numpy references hold it
 def test_the_walls_pass_skips_dry_rows_and_gives_the_same_walls(name, over):
     """The walls pass reads fluid only: binned with the kinds it skips the grid rows that hold no fluid, and gives
     the wall pressures and densities of the scan over every row, bitwise (the same terms in the same order)."""

@@ -10,9 +10,11 @@ from test_three_d import _perturbed, tank  # the 3D tank and its perturbed state
 
 
 def two_phase_tank(dx=0.025):
-    """A closed 3D tank, water on its floor and air above, with the Riemann scheme and mirrored walls."""
+    """A closed 3D tank, water on its floor and air above, with the Riemann scheme, mirrored walls and the transport
+    correction on both phases (the 2D dam break's multi-riemann)."""
     data = tank(dx=dx, size=(0.2, 0.1, 0.2), water=(0.2, 0.1, 0.1), formulation={"name": "riemann"},
-                boundary={"name": "mirror", "layers": 3}, viscosity="none")
+                boundary={"name": "mirror", "layers": 3}, viscosity="none",
+                terms=[{"name": "transport-correction", "phases": [0, 1]}])  # one scheme compiled for the tests
     data["walls"]["sides"] = ["left", "right", "front", "back", "bottom", "top"]
     data["phases"] = {"water": {"eos": {"name": "linear", "rho0": 1000.0, "sound_speed": 15.0}},
                       "air": {"eos": {"name": "linear", "rho0": 1.29, "sound_speed": 15.0}}}
@@ -69,7 +71,6 @@ def test_the_transport_correction_in_3d_equals_its_numpy_reference_and_leaves_a_
     passes move each fluid particle by the numpy reference's shift; an unperturbed interior lattice moves not at
     all; an open 3D tank's top row is left where it is."""
     data = two_phase_tank()
-    data["scheme"]["terms"] = [{"name": "transport-correction", "phases": [0, 1]}]
     s, p, fl = _perturbed(data, seed=6)
     t, k = s.scheme.terms[0], s.scheme.kernel
     grad = lambda r2: k.grad_factor_np(r2, s.h, dim=3)  # noqa: E731
